@@ -1,0 +1,133 @@
+//! Linearised 7-DOF model (paper eq. 1–3, MODEL.md §5–6): all contacts closed,
+//! clutch in its 2nd stage (kC21), no hysteresis. Undamped eigen-solution of
+//! `K phi = w² M phi` and the modal damping matrix built from it.
+
+use nalgebra::{SMatrix, SVector, SymmetricEigen};
+
+use crate::model::params::Params;
+
+pub type Matrix7 = SMatrix<f64, 7, 7>;
+pub type Vector7 = SVector<f64, 7>;
+
+/// Each elastic element as (stiffness, coordinate row `a` with `q = a·theta`).
+pub fn element_rows(p: &Params) -> [(f64, [f64; 7]); 6] {
+    let mut rows = [(0.0, [0.0; 7]); 6];
+    let mut set = |i: usize, k: f64, a: usize, ca: f64, b: usize, cb: f64| {
+        rows[i].0 = k;
+        rows[i].1[a] = ca;
+        rows[i].1[b] = -cb;
+    };
+    set(0, p.clutch_k21, 0, 1.0, 1, 1.0);
+    set(1, p.input_spline_stiffness, 1, 1.0, 2, 1.0);
+    set(2, p.gear3_stiffness, 2, p.gear3_radius_input, 3, p.gear3_radius_output);
+    set(3, p.output_shaft_stiffness, 3, 1.0, 4, 1.0);
+    set(4, p.final_drive_stiffness, 4, p.final_drive_radius_pinion, 5, p.final_drive_radius_wheel);
+    set(5, p.drive_shaft_stiffness, 5, 1.0, 6, 1.0);
+    rows
+}
+
+pub fn mass_matrix(p: &Params) -> Matrix7 {
+    Matrix7::from_diagonal(&Vector7::from(p.inertias()))
+}
+
+pub fn stiffness_matrix(p: &Params) -> Matrix7 {
+    let mut k = Matrix7::zeros();
+    for (stiffness, a) in element_rows(p) {
+        let a = Vector7::from(a);
+        k += stiffness * a * a.transpose();
+    }
+    k
+}
+
+/// Undamped modes, ascending; mode 0 is the rigid-body mode.
+#[derive(Clone, Debug)]
+pub struct Modes {
+    /// Angular natural frequencies [rad/s] (mode 0 ≈ 0).
+    pub omega: [f64; 7],
+    /// Mass-normalised mode shapes in body coordinates, one column per mode.
+    pub shapes: Matrix7,
+}
+
+pub fn modes(p: &Params) -> Modes {
+    let m = p.inertias();
+    let inv_sqrt_m = Vector7::from_fn(|i, _| 1.0 / m[i].sqrt());
+    let k = stiffness_matrix(p);
+    let a = Matrix7::from_fn(|i, j| inv_sqrt_m[i] * k[(i, j)] * inv_sqrt_m[j]);
+    let eig = SymmetricEigen::new(a);
+    let mut order: Vec<usize> = (0..7).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let mut omega = [0.0; 7];
+    let mut shapes = Matrix7::zeros();
+    for (col, &i) in order.iter().enumerate() {
+        omega[col] = eig.eigenvalues[i].max(0.0).sqrt();
+        for r in 0..7 {
+            shapes[(r, col)] = inv_sqrt_m[r] * eig.eigenvectors[(r, i)];
+        }
+    }
+    Modes { omega, shapes }
+}
+
+impl Modes {
+    /// Natural frequencies of the six elastic modes [Hz], ascending.
+    pub fn elastic_frequencies_hz(&self) -> [f64; 6] {
+        std::array::from_fn(|i| self.omega[i + 1] / (2.0 * std::f64::consts::PI))
+    }
+
+    /// Mode `r` in engine-referred coordinates (OS × alpha_G, DF and WV ×
+    /// alpha_G alpha_D), scaled so its largest entry is +1 (paper Table 1).
+    pub fn engine_referred_shape(&self, p: &Params, r: usize) -> [f64; 7] {
+        let ratios = p.rigid_speed_ratios();
+        let v: [f64; 7] = std::array::from_fn(|i| self.shapes[(i, r)] / ratios[i]);
+        let peak = v.iter().copied().fold(0.0, |a: f64, x| if x.abs() > a.abs() { x } else { a });
+        v.map(|x| x / peak)
+    }
+}
+
+/// Constant modal damping matrix `C = M Phi diag(2 zeta w_r) Phi^T M` over the
+/// elastic modes (the rigid-body mode gets none, so rigid motion is undamped).
+pub fn modal_damping(p: &Params, zeta: f64) -> Matrix7 {
+    let md = modes(p);
+    let m = mass_matrix(p);
+    let mut c = Matrix7::zeros();
+    for r in 1..7 {
+        let mphi = m * md.shapes.column(r);
+        c += 2.0 * zeta * md.omega[r] * mphi * mphi.transpose();
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rigid_body_mode_is_the_gear_ratio_vector() {
+        let p = Params::default();
+        let k = stiffness_matrix(&p);
+        let rigid = Vector7::from(p.rigid_speed_ratios());
+        assert!((k * rigid).norm() < 1e-9 * k.norm());
+        let md = modes(&p);
+        assert!(md.omega[0] < 1e-3);
+    }
+
+    #[test]
+    fn modes_are_mass_orthonormal() {
+        let p = Params::default();
+        let md = modes(&p);
+        let g = md.shapes.transpose() * mass_matrix(&p) * md.shapes;
+        assert!((g - Matrix7::identity()).norm() < 1e-9);
+    }
+
+    #[test]
+    fn modal_damping_gives_zeta_in_each_mode_and_spares_rigid_motion() {
+        let p = Params::default();
+        let md = modes(&p);
+        let c = modal_damping(&p, 0.05);
+        let cm = md.shapes.transpose() * c * md.shapes;
+        for r in 1..7 {
+            assert!((cm[(r, r)] - 2.0 * 0.05 * md.omega[r]).abs() < 1e-8 * md.omega[r]);
+        }
+        let rigid = Vector7::from(p.rigid_speed_ratios());
+        assert!((c * rigid).norm() < 1e-9 * c.norm());
+    }
+}

@@ -1,0 +1,223 @@
+//! Asymmetric two-stage clutch damper with hysteresis (paper Figure 4, eq. 16–23).
+//!
+//! Elastic torque `T_S(d)`: continuous, piecewise linear through the origin, slopes
+//! `k12` on `[phi12, 0]`, `k11` on `[0, phi11]`, `k21` beyond `phi11`, `k22` below
+//! `phi12`. Hysteresis: a friction torque of magnitude `H/2` opposing the relative
+//! speed, `H = H1` inside the 1st stage and `H2` outside. How the friction's sign is
+//! resolved (stick/slip or smoothed) is the driveline's business; this element
+//! supplies the laws.
+
+use super::smoothing::{smooth_ramp, xi};
+
+/// Region of the elastic curve (between located switching points the law is linear).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    NegativeSecond = 0,
+    NegativeFirst = 1,
+    PositiveFirst = 2,
+    PositiveSecond = 3,
+}
+
+impl Stage {
+    pub fn is_first(self) -> bool {
+        matches!(self, Stage::NegativeFirst | Stage::PositiveFirst)
+    }
+    pub fn from_index(i: u8) -> Option<Stage> {
+        [Stage::NegativeSecond, Stage::NegativeFirst, Stage::PositiveFirst, Stage::PositiveSecond]
+            .get(i as usize)
+            .copied()
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClutchDamper {
+    pub k11: f64,
+    pub k21: f64,
+    pub k12: f64,
+    pub k22: f64,
+    /// Positive transition angle, `> 0`.
+    pub phi11: f64,
+    /// Negative transition angle, `< 0`.
+    pub phi12: f64,
+    /// Hysteresis (full loop width) in stage 1 and stage 2.
+    pub h1: f64,
+    pub h2: f64,
+}
+
+impl ClutchDamper {
+    pub fn stage_of(&self, d: f64) -> Stage {
+        if d >= self.phi11 {
+            Stage::PositiveSecond
+        } else if d >= 0.0 {
+            Stage::PositiveFirst
+        } else if d >= self.phi12 {
+            Stage::NegativeFirst
+        } else {
+            Stage::NegativeSecond
+        }
+    }
+
+    /// Elastic torque with the stage given.
+    #[inline]
+    pub fn elastic_in(&self, d: f64, stage: Stage) -> f64 {
+        match stage {
+            Stage::PositiveFirst => self.k11 * d,
+            Stage::NegativeFirst => self.k12 * d,
+            Stage::PositiveSecond => self.k11 * self.phi11 + self.k21 * (d - self.phi11),
+            Stage::NegativeSecond => self.k12 * self.phi12 + self.k22 * (d - self.phi12),
+        }
+    }
+
+    #[inline]
+    pub fn elastic(&self, d: f64) -> f64 {
+        self.elastic_in(d, self.stage_of(d))
+    }
+
+    /// Slope of the elastic curve in a stage.
+    pub fn stiffness_in(&self, stage: Stage) -> f64 {
+        match stage {
+            Stage::PositiveFirst => self.k11,
+            Stage::NegativeFirst => self.k12,
+            Stage::PositiveSecond => self.k21,
+            Stage::NegativeSecond => self.k22,
+        }
+    }
+
+    /// Smoothed elastic torque: the curve as a sum of ramps, each ramp smoothed.
+    /// The kinks at `phi11`, `phi12` are smoothed over `|phi|/sigma`, the one at 0
+    /// over `min(|phi11|, |phi12|)/sigma`.
+    #[inline]
+    pub fn elastic_smoothed(&self, d: f64, sigma: f64) -> f64 {
+        let s0 = sigma / self.phi11.min(-self.phi12);
+        let s1 = sigma / self.phi11;
+        let s2 = sigma / -self.phi12;
+        self.k12 * d
+            + (self.k11 - self.k12) * smooth_ramp(d, s0)
+            + (self.k21 - self.k11) * smooth_ramp(d - self.phi11, s1)
+            + (self.k22 - self.k12) * -smooth_ramp(self.phi12 - d, s2)
+    }
+
+    /// Hysteresis level H in a stage.
+    #[inline]
+    pub fn hysteresis_in(&self, stage: Stage) -> f64 {
+        if stage.is_first() { self.h1 } else { self.h2 }
+    }
+
+    /// Smoothed hysteresis level: `H2 + (H1 − H2) w`, `w` a smoothed indicator of
+    /// the 1st stage `phi12 < d < phi11` (paper eq. 23).
+    #[inline]
+    pub fn hysteresis_smoothed(&self, d: f64, sigma: f64) -> f64 {
+        let w = 0.5 * (xi(d - self.phi12, sigma / -self.phi12) - xi(d - self.phi11, sigma / self.phi11));
+        self.h2 + (self.h1 - self.h2) * w
+    }
+
+    /// Smoothed friction torque `½ H(d) xi(v / v_eps)` acting on the hub.
+    #[inline]
+    pub fn friction_smoothed(&self, d: f64, v: f64, sigma: f64, velocity_scale: f64) -> f64 {
+        0.5 * self.hysteresis_smoothed(d, sigma) * xi(v, 1.0 / velocity_scale)
+    }
+
+    pub fn has_hysteresis(&self) -> bool {
+        self.h1 > 0.0 || self.h2 > 0.0
+    }
+
+    /// Deflection at which the elastic curve carries `torque`.
+    pub fn deflection_for(&self, torque: f64) -> f64 {
+        let t11 = self.k11 * self.phi11;
+        let t12 = self.k12 * self.phi12;
+        if torque >= t11 {
+            self.phi11 + (torque - t11) / self.k21
+        } else if torque >= 0.0 {
+            torque / self.k11
+        } else if torque >= t12 {
+            torque / self.k12
+        } else {
+            self.phi12 + (torque - t12) / self.k22
+        }
+    }
+
+    /// Switching functions of the exact law: zero at `phi12`, 0 and `phi11`.
+    #[inline]
+    pub fn switching(&self, d: f64) -> [f64; 3] {
+        [d - self.phi12, d, d - self.phi11]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_damper() -> ClutchDamper {
+        ClutchDamper {
+            k11: 50.0,
+            k21: 1800.0,
+            k12: 30.0,
+            k22: 1500.0,
+            phi11: 5f64.to_radians(),
+            phi12: -4f64.to_radians(),
+            h1: 0.5,
+            h2: 6.0,
+        }
+    }
+
+    #[test]
+    fn elastic_curve_is_continuous_at_every_transition() {
+        let c = paper_damper();
+        for x in [c.phi12, 0.0, c.phi11] {
+            let eps = 1e-12;
+            assert!((c.elastic(x + eps) - c.elastic(x - eps)).abs() < 1e-8, "jump at {x}");
+        }
+    }
+
+    #[test]
+    fn elastic_curve_has_the_stage_slopes() {
+        let c = paper_damper();
+        let slope = |d: f64| (c.elastic(d + 1e-6) - c.elastic(d - 1e-6)) / 2e-6;
+        assert!((slope(0.5 * c.phi11) - c.k11).abs() < 1e-6);
+        assert!((slope(2.0 * c.phi11) - c.k21).abs() < 1e-6);
+        assert!((slope(0.5 * c.phi12) - c.k12).abs() < 1e-6);
+        assert!((slope(2.0 * c.phi12) - c.k22).abs() < 1e-6);
+        assert_eq!(c.elastic(0.0), 0.0);
+    }
+
+    #[test]
+    fn smoothed_curve_tends_to_exact() {
+        let c = paper_damper();
+        let pts: Vec<f64> = (-100..=100).map(|i| i as f64 * 0.2f64.to_radians()).collect();
+        let err = |sigma: f64| {
+            pts.iter().map(|&d| (c.elastic_smoothed(d, sigma) - c.elastic(d)).abs()).fold(0.0, f64::max)
+        };
+        let (e3, e5) = (err(1e3), err(1e5));
+        assert!(e5 < e3 / 50.0, "{e3} -> {e5}");
+        // Worst case at a kink: |dk| |phi| / (pi sigma) ~ 1800·0.087/(pi·1e5) = 5e-4 N·m.
+        assert!(e5 < 1e-3, "{e5}");
+        let h = |sigma: f64| {
+            pts.iter()
+                .filter(|&&d| (d - c.phi11).abs() > 1e-3 && (d - c.phi12).abs() > 1e-3)
+                .map(|&d| (c.hysteresis_smoothed(d, sigma) - c.hysteresis_in(c.stage_of(d))).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(h(1e5) < 1e-3);
+    }
+
+    #[test]
+    fn deflection_inverts_the_elastic_curve() {
+        let c = paper_damper();
+        for t in [-300.0, -2.0, -0.1, 0.0, 0.1, 4.0, 300.0] {
+            assert!((c.elastic(c.deflection_for(t)) - t).abs() < 1e-9, "{t}");
+        }
+    }
+
+    #[test]
+    fn hysteresis_switches_at_the_stage_angles() {
+        let c = paper_damper();
+        assert_eq!(c.hysteresis_in(c.stage_of(0.01)), c.h1);
+        assert_eq!(c.hysteresis_in(c.stage_of(0.1)), c.h2);
+        assert_eq!(c.hysteresis_in(c.stage_of(-0.01)), c.h1);
+        assert_eq!(c.hysteresis_in(c.stage_of(-0.1)), c.h2);
+        // friction opposes the relative speed, magnitude H/2 well away from zero speed
+        let f = c.friction_smoothed(0.01, 1.0, 1e5, 1e-3);
+        assert!((f - 0.25).abs() < 1e-3);
+        assert!(c.friction_smoothed(0.01, -1.0, 1e5, 1e-3) < 0.0);
+    }
+}

@@ -1,0 +1,13 @@
+//! The physics: elements, their composition into the driveline, parameters.
+//! Plain Rust, no FMI.
+
+pub mod clutch;
+pub mod drag;
+pub mod driveline;
+pub mod lash;
+pub mod params;
+pub mod road_load;
+pub mod smoothing;
+
+pub use driveline::{Driveline, Inputs, Loads, Modes};
+pub use params::{ContactModel, DampingModel, Params};

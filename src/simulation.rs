@@ -1,0 +1,154 @@
+//! A running driveline: the model, its modes and inputs, the integrator, and
+//! what is observed along the way. The FMI layer drives this; so can any Rust
+//! program.
+
+use crate::model::driveline::{Friction, N_STATES, SPEED};
+use crate::model::lash::Contact;
+use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
+use crate::solver::{Dopri5, HybridSystem, MAX_EVENTS, SolverError, Stats};
+
+/// Impacts seen on each lash: a closing of the contact on either flank.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ImpactCounts {
+    pub count: [u32; 4],
+}
+
+/// The model with its discrete state, as the integrator sees it.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    pub driveline: Driveline,
+    pub modes: Modes,
+    pub inputs: Inputs,
+    pub impacts: ImpactCounts,
+    /// Contact states after the last accepted step (smoothed model bookkeeping).
+    last_contacts: [Contact; 4],
+}
+
+impl HybridSystem<N_STATES> for Plant {
+    #[inline]
+    fn rhs(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) {
+        self.driveline.derivatives(t, y, &self.modes, &self.inputs, dy);
+    }
+
+    fn event_count(&self) -> usize {
+        match self.driveline.contact_model() {
+            ContactModel::Exact => Driveline::EVENT_COUNT,
+            ContactModel::Smoothed => 0,
+        }
+    }
+
+    fn events(&self, t: f64, y: &[f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
+        self.driveline.switching(t, y, &self.modes, &self.inputs, g);
+    }
+
+    fn expected_signs(&self, _t: f64, _y: &[f64; N_STATES], s: &mut [f64; MAX_EVENTS]) {
+        self.driveline.expected_signs(&self.modes, s);
+    }
+
+    fn on_event(&mut self, t: f64, y: &[f64; N_STATES], index: usize) {
+        if let Some(l) = self.driveline.switch(t, y, &mut self.modes, &self.inputs, index) {
+            self.impacts.count[l] += 1;
+        }
+        self.last_contacts = self.driveline.contacts(y, &self.modes);
+    }
+
+    fn on_step(&mut self, _t: f64, y: &[f64; N_STATES]) {
+        if self.driveline.contact_model() == ContactModel::Smoothed {
+            let now = self.driveline.contacts(y, &self.modes);
+            for l in 0..4 {
+                if now[l] != Contact::Free && now[l] != self.last_contacts[l] {
+                    self.impacts.count[l] += 1;
+                }
+            }
+            self.last_contacts = now;
+        }
+    }
+
+    #[inline]
+    fn error_scale(&self, i: usize) -> f64 {
+        self.driveline.error_scale(i)
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    pub plant: Plant,
+    pub solver: Dopri5<N_STATES>,
+}
+
+/// Everything a user can read off the driveline at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Observation {
+    pub time: f64,
+    /// Body speeds EF, C, IS, OSa, OSb, DF, WV [rad/s].
+    pub speed: [f64; 7],
+    pub loads: Loads,
+    /// Relative displacement across each lash (IS, G, D, DS) and its contact.
+    pub lash_displacement: [f64; 4],
+    pub contact: [Contact; 4],
+    pub clutch_deflection: f64,
+    pub clutch_sticking: bool,
+    pub impacts: ImpactCounts,
+}
+
+impl Simulation {
+    /// A simulation at `t0` in the consistent quasi-static state for `inputs`.
+    pub fn new(params: &Params, t0: f64, inputs: Inputs) -> Self {
+        let driveline = Driveline::new(params);
+        let y0 = driveline.quasi_static_state(params.initial_engine_speed, t0, &inputs);
+        let mut modes = driveline.modes_of(t0, &y0, &inputs);
+        if params.contact_model == ContactModel::Exact && driveline.clutch.has_hysteresis() {
+            modes.friction = Friction::Stick;
+            driveline.resolve_friction(t0, &y0, &mut modes, &inputs);
+        }
+        let last_contacts = driveline.contacts(&y0, &modes);
+        let plant = Plant { driveline, modes, inputs, impacts: ImpactCounts::default(), last_contacts };
+        let solver = Dopri5::new(t0, y0, params.tolerance);
+        Simulation { plant, solver }
+    }
+
+    pub fn time(&self) -> f64 {
+        self.solver.t
+    }
+
+    pub fn state(&self) -> &[f64; N_STATES] {
+        &self.solver.y
+    }
+
+    pub fn stats(&self) -> Stats {
+        self.solver.stats
+    }
+
+    /// New input values (and rates) from now on. A change invalidates the
+    /// integrator's last derivative; an identical call costs nothing.
+    pub fn set_inputs(&mut self, inputs: Inputs) {
+        if inputs != self.plant.inputs {
+            self.plant.inputs = inputs;
+            self.solver.invalidate_derivative();
+            if self.plant.driveline.contact_model() == ContactModel::Exact {
+                let (t, y) = (self.solver.t, self.solver.y);
+                self.plant.driveline.resolve_friction(t, &y, &mut self.plant.modes, &self.plant.inputs);
+            }
+        }
+    }
+
+    pub fn advance_to(&mut self, t_end: f64) -> Result<(), SolverError> {
+        self.solver.advance(&mut self.plant, t_end)
+    }
+
+    pub fn observe(&self) -> Observation {
+        let (t, y) = (self.solver.t, &self.solver.y);
+        let d = &self.plant.driveline;
+        let loads = d.evaluate(t, y, &self.plant.modes, &self.plant.inputs);
+        Observation {
+            time: t,
+            speed: std::array::from_fn(|i| y[SPEED + i]),
+            loads,
+            lash_displacement: std::array::from_fn(|l| d.lash_displacement(y, l)),
+            contact: d.contacts(y, &self.plant.modes),
+            clutch_deflection: y[0],
+            clutch_sticking: self.plant.modes.friction == Friction::Stick,
+            impacts: self.plant.impacts,
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! Adaptive explicit integration of hybrid ODE systems: Dormand–Prince 5(4) with
+//! dense output, PI step-size control and located switching events.
+
+pub mod dopri5;
+pub mod roots;
+
+pub use dopri5::{Dopri5, SolverError, Stats};
+
+/// Upper bound on the number of switching functions a system may have.
+pub const MAX_EVENTS: usize = 16;
+
+/// A continuous system with discrete modes. Between events the right-hand side
+/// is smooth (each mode's laws are fixed), so the integrator keeps its order.
+pub trait HybridSystem<const N: usize> {
+    /// `dy = f(t, y)` in the current mode.
+    fn rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]);
+
+    /// Number of switching functions in use (at most `MAX_EVENTS`).
+    fn event_count(&self) -> usize {
+        0
+    }
+
+    /// Values of the switching functions at `(t, y)` in the current mode.
+    fn events(&self, _t: f64, _y: &[f64; N], _g: &mut [f64; MAX_EVENTS]) {}
+
+    /// Sign each switching function should have in the current mode (+1/−1).
+    /// A crossing is a step end where the value has the other sign.
+    fn expected_signs(&self, _t: f64, _y: &[f64; N], _s: &mut [f64; MAX_EVENTS]) {}
+
+    /// The switching function `index` crossed at `(t, y)`: update the mode.
+    fn on_event(&mut self, _t: f64, _y: &[f64; N], _index: usize) {}
+
+    /// Called after every accepted step (and every event) with the state reached.
+    fn on_step(&mut self, _t: f64, _y: &[f64; N]) {}
+
+    /// Absolute tolerance of each component, per unit of relative tolerance.
+    fn error_scale(&self, i: usize) -> f64;
+}

@@ -1,0 +1,39 @@
+//! Project tasks: `cargo xtask <task>`.
+//!
+//! - `fmu`        build in release and package `target/fmu/DrivelineClunk.fmu`
+//! - `tipin`      the main job: build the FMU, simulate the paper's tip-in B through the FMI ABI
+//! - `calibrate`  fit the default inertias and stiffnesses to the paper's Table 1
+
+mod calibrate;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (task, rest) = match args.split_first() {
+        Some((t, r)) => (t.as_str(), r),
+        None => ("help", &[][..]),
+    };
+    let result = match task {
+        "calibrate" => calibrate::run(rest),
+        "help" | "-h" | "--help" => {
+            println!("{}", HELP);
+            Ok(())
+        }
+        other => Err(format!("unknown task `{other}`\n\n{HELP}")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+const HELP: &str = "usage: cargo xtask <task>
+
+tasks:
+  fmu         build in release and package target/fmu/DrivelineClunk.fmu
+  tipin       build the FMU and simulate the paper's tip-in (torque B) through the FMI ABI
+  calibrate   fit the default inertias and stiffnesses to the paper's Table 1";
