@@ -8,6 +8,8 @@
 //! - [`simulation`]: a running driveline (model + integrator);
 //! - `fmi2`: the C ABI adapter.
 
+#[allow(non_upper_case_globals)]
+pub mod fmi2;
 pub mod linear;
 pub mod model;
 pub mod scenarios;

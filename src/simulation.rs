@@ -87,8 +87,26 @@ pub struct Observation {
     pub lash_displacement: [f64; 4],
     pub contact: [Contact; 4],
     pub clutch_deflection: f64,
+    pub output_shaft_deflection: f64,
     pub clutch_sticking: bool,
     pub impacts: ImpactCounts,
+    pub stats: Stats,
+}
+
+/// Everything needed to continue a simulation exactly, besides its parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulationState {
+    pub t: f64,
+    pub y: [f64; N_STATES],
+    /// Derivative at `(t, y)` if the integrator holds a valid one.
+    pub k1: Option<[f64; N_STATES]>,
+    pub h: f64,
+    pub err_old: f64,
+    pub stats: Stats,
+    pub modes: Modes,
+    pub inputs: Inputs,
+    pub impacts: ImpactCounts,
+    pub last_contacts: [Contact; 4],
 }
 
 impl Simulation {
@@ -147,8 +165,40 @@ impl Simulation {
             lash_displacement: std::array::from_fn(|l| d.lash_displacement(y, l)),
             contact: d.contacts(y, &self.plant.modes),
             clutch_deflection: y[0],
+            output_shaft_deflection: y[3],
             clutch_sticking: self.plant.modes.friction == Friction::Stick,
             impacts: self.plant.impacts,
+            stats: self.solver.stats,
         }
+    }
+
+    pub fn snapshot(&self) -> SimulationState {
+        let (t, y, h, err_old, stats, k1) = self.solver.parts();
+        SimulationState {
+            t,
+            y: *y,
+            k1,
+            h,
+            err_old,
+            stats,
+            modes: self.plant.modes,
+            inputs: self.plant.inputs,
+            impacts: self.plant.impacts,
+            last_contacts: self.plant.last_contacts,
+        }
+    }
+
+    /// Rebuilds a simulation from parameters and a snapshot taken with them.
+    pub fn restore(params: &Params, s: &SimulationState) -> Self {
+        let driveline = Driveline::new(params);
+        let plant = Plant { driveline, modes: s.modes, inputs: s.inputs, impacts: s.impacts, last_contacts: s.last_contacts };
+        let solver = Dopri5::from_parts(s.t, s.y, s.k1, s.h, s.err_old, params.tolerance, s.stats);
+        Simulation { plant, solver }
+    }
+
+    /// A tunable parameter changed: rebuild the model laws, keep the state.
+    pub fn retune(&mut self, params: &Params) {
+        self.plant.driveline = Driveline::new(params);
+        self.solver.invalidate_derivative();
     }
 }

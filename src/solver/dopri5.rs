@@ -114,13 +114,23 @@ impl<const N: usize> Dopri5<N> {
         self.k1_valid = false;
     }
 
-    /// Raw parts for serialisation: (t, y, h, err_old, stats).
-    pub fn parts(&self) -> (f64, &[f64; N], f64, f64, Stats) {
-        (self.t, &self.y, self.h, self.err_old, self.stats)
+    /// Raw parts for snapshots: (t, y, h, err_old, stats, first stage if valid).
+    pub fn parts(&self) -> (f64, &[f64; N], f64, f64, Stats, Option<[f64; N]>) {
+        (self.t, &self.y, self.h, self.err_old, self.stats, self.k1_valid.then_some(self.k1))
     }
 
-    pub fn from_parts(t: f64, y: [f64; N], h: f64, err_old: f64, rtol: f64, stats: Stats) -> Self {
-        Dopri5 { t, y, k1: [0.0; N], k1_valid: false, h, err_old, rtol, h_max: f64::INFINITY, stats }
+    pub fn from_parts(t: f64, y: [f64; N], k1: Option<[f64; N]>, h: f64, err_old: f64, rtol: f64, stats: Stats) -> Self {
+        Dopri5 {
+            t,
+            y,
+            k1: k1.unwrap_or([0.0; N]),
+            k1_valid: k1.is_some(),
+            h,
+            err_old,
+            rtol,
+            h_max: f64::INFINITY,
+            stats,
+        }
     }
 
     fn scale<S: HybridSystem<N>>(&self, sys: &S, i: usize, a: f64, b: f64) -> f64 {

@@ -5,6 +5,10 @@
 //! - `calibrate`  fit the default inertias and stiffnesses to the paper's Table 1
 
 mod calibrate;
+mod fmu;
+mod importer;
+mod scenario;
+mod tipin;
 
 use std::process::ExitCode;
 
@@ -15,6 +19,8 @@ fn main() -> ExitCode {
         None => ("help", &[][..]),
     };
     let result = match task {
+        "fmu" => fmu::run(rest),
+        "tipin" => tipin::run(rest),
         "calibrate" => calibrate::run(rest),
         "help" | "-h" | "--help" => {
             println!("{}", HELP);

@@ -1,0 +1,506 @@
+//! The variable table: the one place where every FMI variable is declared with
+//! its value reference, name, causality, variability, unit, range, description
+//! and the Rust data it reads or writes. `modelDescription.xml` is generated from
+//! it and the FMI getters/setters dispatch through it.
+
+use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
+use crate::model::params::{ContactModel, DampingModel, Params};
+use crate::simulation::Observation;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Independent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// Which model input an input variable drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputSlot {
+    EngineTorque = 0,
+    RoadDrag = 1,
+}
+
+/// Where a variable's value lives.
+#[derive(Clone, Copy)]
+pub enum Access {
+    Time,
+    Input { slot: InputSlot, start: f64 },
+    RealParam { get: fn(&Params) -> f64, set: fn(&mut Params, f64) },
+    IntParam { get: fn(&Params) -> i32, set: fn(&mut Params, i32) -> bool },
+    BoolParam { get: fn(&Params) -> bool, set: fn(&mut Params, bool) },
+    RealCalculated(fn(&Params) -> f64),
+    RealOutput(fn(&Observation, &Params) -> f64),
+    IntOutput(fn(&Observation) -> i32),
+    BoolOutput(fn(&Observation) -> bool),
+}
+
+#[derive(Clone, Copy)]
+pub struct Variable {
+    pub name: &'static str,
+    pub vr: u32,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub unit: &'static str,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub description: &'static str,
+    pub access: Access,
+}
+
+impl Variable {
+    pub fn var_type(&self) -> VarType {
+        match self.access {
+            Access::Time | Access::Input { .. } | Access::RealParam { .. } | Access::RealCalculated(_) | Access::RealOutput(_) => {
+                VarType::Real
+            }
+            Access::IntParam { .. } | Access::IntOutput(_) => VarType::Integer,
+            Access::BoolParam { .. } | Access::BoolOutput(_) => VarType::Boolean,
+        }
+    }
+
+    /// Start value as the model description states it (parameters and inputs).
+    pub fn start(&self) -> Option<String> {
+        let d = Params::default();
+        match self.access {
+            Access::Input { start, .. } => Some(fmt_real(start)),
+            Access::RealParam { get, .. } => Some(fmt_real(get(&d))),
+            Access::IntParam { get, .. } => Some(get(&d).to_string()),
+            Access::BoolParam { get, .. } => Some(get(&d).to_string()),
+            _ => None,
+        }
+    }
+
+    /// Allowed-range text for error messages.
+    pub fn range_text(&self) -> String {
+        match (self.min, self.max) {
+            (Some(a), Some(b)) => format!("[{a}, {b}]"),
+            (Some(a), None) => format!("[{a}, inf)"),
+            (None, Some(b)) => format!("(-inf, {b}]"),
+            (None, None) => "any finite value".into(),
+        }
+    }
+}
+
+/// Shortest text that reads back to the same f64.
+pub fn fmt_real(v: f64) -> String {
+    format!("{v:?}")
+}
+
+const P: Causality = Causality::Parameter;
+const FIXED: Variability = Variability::Fixed;
+const TUNABLE: Variability = Variability::Tunable;
+
+macro_rules! real_param {
+    ($vr:expr, $name:expr, $field:ident, $var:expr, $unit:expr, $min:expr, $max:expr, $desc:expr) => {
+        Variable {
+            name: $name,
+            vr: $vr,
+            causality: P,
+            variability: $var,
+            unit: $unit,
+            min: $min,
+            max: $max,
+            description: $desc,
+            access: Access::RealParam { get: |p| p.$field, set: |p, v| p.$field = v },
+        }
+    };
+}
+
+macro_rules! real_out {
+    ($vr:expr, $name:expr, $unit:expr, $desc:expr, |$o:ident, $p:ident| $e:expr) => {
+        Variable {
+            name: $name,
+            vr: $vr,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            unit: $unit,
+            min: None,
+            max: None,
+            description: $desc,
+            access: Access::RealOutput(|$o, $p| {
+                let _ = &$p;
+                $e
+            }),
+        }
+    };
+}
+
+macro_rules! int_out {
+    ($vr:expr, $name:expr, $min:expr, $max:expr, $desc:expr, |$o:ident| $e:expr) => {
+        Variable {
+            name: $name,
+            vr: $vr,
+            causality: Causality::Output,
+            variability: Variability::Discrete,
+            unit: "",
+            min: $min,
+            max: $max,
+            description: $desc,
+            access: Access::IntOutput(|$o| $e),
+        }
+    };
+}
+
+macro_rules! calculated {
+    ($vr:expr, $name:expr, $unit:expr, $desc:expr, |$p:ident| $e:expr) => {
+        Variable {
+            name: $name,
+            vr: $vr,
+            causality: Causality::CalculatedParameter,
+            variability: Variability::Fixed,
+            unit: $unit,
+            min: None,
+            max: None,
+            description: $desc,
+            access: Access::RealCalculated(|$p| $e),
+        }
+    };
+}
+
+const POS: Option<f64> = Some(0.0);
+fn modal_frequency(p: &Params, i: usize) -> f64 {
+    crate::linear::modes(p).elastic_frequencies_hz()[i]
+}
+
+/// Speed ratio from the engine to the differential, alpha_G alpha_D.
+fn overall_ratio(p: &Params) -> f64 {
+    p.ratio_gear3() * p.ratio_final_drive()
+}
+
+pub static VARIABLES: &[Variable] = &[
+    Variable {
+        name: "time",
+        vr: 0,
+        causality: Causality::Independent,
+        variability: Variability::Continuous,
+        unit: "s",
+        min: None,
+        max: None,
+        description: "Simulation time",
+        access: Access::Time,
+    },
+    // --- inputs ---------------------------------------------------------------
+    Variable {
+        name: "engineTorque",
+        vr: 1,
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        unit: "N.m",
+        min: Some(-1000.0),
+        max: Some(1000.0),
+        description: "Mean engine torque on the engine + flywheel (firing pulses not modelled)",
+        access: Access::Input { slot: InputSlot::EngineTorque, start: -20.0 },
+    },
+    Variable {
+        name: "roadDragTorque",
+        vr: 2,
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        unit: "N.m",
+        min: Some(-1.0e5),
+        max: Some(1.0e5),
+        description: "Extra resisting torque at the wheels, added to the internal road-load model",
+        access: Access::Input { slot: InputSlot::RoadDrag, start: 0.0 },
+    },
+    // --- outputs: speeds -------------------------------------------------------
+    real_out!(10, "speed.engine", "rad/s", "Engine + flywheel speed", |o, p| o.speed[0]),
+    real_out!(11, "speed.clutchHub", "rad/s", "Clutch hub speed", |o, p| o.speed[1]),
+    real_out!(12, "speed.inputShaft", "rad/s", "Input shaft speed", |o, p| o.speed[2]),
+    real_out!(13, "speed.outputShaftA", "rad/s", "Output shaft speed at the 3rd-gear wheel", |o, p| o.speed[3]),
+    real_out!(14, "speed.outputShaftB", "rad/s", "Output shaft speed at the final-drive pinion", |o, p| o.speed[4]),
+    real_out!(15, "speed.differential", "rad/s", "Differential (final-drive wheel) speed", |o, p| o.speed[5]),
+    real_out!(16, "speed.wheels", "rad/s", "Wheel speed", |o, p| o.speed[6]),
+    real_out!(17, "speed.engine_rpm", "rpm", "Engine speed in revolutions per minute", |o, p| o.speed[0] * 30.0
+        / std::f64::consts::PI),
+    real_out!(18, "vehicleSpeed", "m/s", "Vehicle speed (wheel speed times tyre radius)", |o, p| o.speed[6]
+        * p.tyre_radius),
+    real_out!(19, "speedReferred.differential", "rad/s", "Differential speed referred to the engine, alpha_G alpha_D w_DF",
+        |o, p| o.speed[5] * overall_ratio(p)),
+    // --- outputs: loads --------------------------------------------------------
+    real_out!(30, "torque.engine", "N.m", "Engine torque applied (input, interpolated within a step)", |o, p| o
+        .loads
+        .engine_torque),
+    real_out!(31, "torque.clutch", "N.m", "Clutch damper torque T_C = T_S + T_H", |o, p| o.loads.element[0]),
+    real_out!(32, "torque.clutchFriction", "N.m", "Clutch hysteresis (friction) torque T_H", |o, p| o
+        .loads
+        .clutch_friction),
+    real_out!(33, "torque.inputSpline", "N.m", "Input hub-spline torque T_IS", |o, p| o.loads.element[1]),
+    real_out!(34, "force.gear3", "N", "3rd-gear mesh force F_G along the line of action", |o, p| o.loads.element[2]),
+    real_out!(35, "torque.outputShaft", "N.m", "Output shaft torque T_OS", |o, p| o.loads.element[3]),
+    real_out!(36, "force.finalDrive", "N", "Final-drive mesh force F_D", |o, p| o.loads.element[4]),
+    real_out!(37, "torque.finalDrive", "N.m", "Final-drive torque on the differential R_DF F_D", |o, p| o.loads.element[4]
+        * p.final_drive_radius_wheel),
+    real_out!(38, "torque.driveShaft", "N.m", "Drive-shaft (spline + half-shafts) torque T_DS", |o, p| o.loads.element[5]),
+    real_out!(39, "drag.inputShaft", "N.m", "Transaxle drag on the input shaft T_D1", |o, p| o.loads.drag[0]),
+    real_out!(40, "drag.outputShaft", "N.m", "Transaxle drag on the output shaft T_D2", |o, p| o.loads.drag[1]),
+    real_out!(41, "drag.differential", "N.m", "Transaxle drag on the differential T_D3", |o, p| o.loads.drag[2]),
+    real_out!(42, "drag.engineReferred", "N.m", "Transaxle drag referred to the engine T_RT", |o, p| o.loads.drag[0]
+        + o.loads.drag[1] / p.ratio_gear3()
+        + o.loads.drag[2] / overall_ratio(p)),
+    real_out!(43, "torque.roadLoad", "N.m", "Road load at the wheels T_D4 (internal model + roadDragTorque)", |o, p| o
+        .loads
+        .road),
+    real_out!(50, "accel.engine", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[0]),
+    real_out!(51, "accel.differential", "rad/s2", "Differential angular acceleration", |o, p| o.loads.accel[5]),
+    // --- outputs: deflections ----------------------------------------------------
+    real_out!(60, "clutch.deflection", "rad", "Clutch damper deflection theta_EF - theta_C", |o, p| o.clutch_deflection),
+    real_out!(61, "lash.inputSpline.displacement", "rad", "Relative displacement across the hub spline theta_C - theta_IS",
+        |o, p| o.lash_displacement[INPUT_SPLINE]),
+    real_out!(62, "lash.gear3.displacement", "m", "Relative displacement across the 3rd gear R_3I theta_IS - R_3O theta_OSa",
+        |o, p| o.lash_displacement[GEAR3]),
+    real_out!(63, "lash.finalDrive.displacement", "m",
+        "Relative displacement across the final drive R_FD theta_OSb - R_DF theta_DF", |o, p| o.lash_displacement
+        [FINAL_DRIVE]),
+    real_out!(64, "lash.driveShaft.displacement", "rad", "Relative displacement across the drive shaft theta_DF - theta_WV",
+        |o, p| o.lash_displacement[DRIVE_SHAFT]),
+    real_out!(65, "displacement.inputShaftToDifferential", "rad",
+        "theta_IS - alpha_G alpha_D theta_DF (paper Figure 7e), from the deflections in between", |o, p| o
+        .lash_displacement[GEAR3]
+        / p.gear3_radius_input
+        + p.ratio_gear3() * (o.output_shaft_deflection + o.lash_displacement[FINAL_DRIVE] / p.final_drive_radius_pinion)),
+    // --- integer outputs -----------------------------------------------------------
+    int_out!(10, "lash.inputSpline.contact", Some(-1.0), Some(1.0), "Hub-spline contact: -1 coast flank, 0 free, +1 drive flank",
+        |o| o.contact[INPUT_SPLINE].as_i32()),
+    int_out!(11, "lash.gear3.contact", Some(-1.0), Some(1.0), "3rd-gear contact: -1 coast flank, 0 free, +1 drive flank",
+        |o| o.contact[GEAR3].as_i32()),
+    int_out!(12, "lash.finalDrive.contact", Some(-1.0), Some(1.0), "Final-drive contact: -1 coast flank, 0 free, +1 drive flank",
+        |o| o.contact[FINAL_DRIVE].as_i32()),
+    int_out!(13, "lash.driveShaft.contact", Some(-1.0), Some(1.0), "Drive-shaft spline contact: -1 coast flank, 0 free, +1 drive flank",
+        |o| o.contact[DRIVE_SHAFT].as_i32()),
+    int_out!(20, "lash.inputSpline.impacts", Some(0.0), None, "Contact closings (impacts) across the hub spline since the start",
+        |o| sat(o.impacts.count[INPUT_SPLINE])),
+    int_out!(21, "lash.gear3.impacts", Some(0.0), None, "Contact closings (impacts) in the 3rd gear since the start",
+        |o| sat(o.impacts.count[GEAR3])),
+    int_out!(22, "lash.finalDrive.impacts", Some(0.0), None, "Contact closings (impacts) in the final drive since the start",
+        |o| sat(o.impacts.count[FINAL_DRIVE])),
+    int_out!(23, "lash.driveShaft.impacts", Some(0.0), None, "Contact closings (impacts) across the drive-shaft spline since the start",
+        |o| sat(o.impacts.count[DRIVE_SHAFT])),
+    int_out!(30, "solver.steps", Some(0.0), None, "Accepted integration steps since the start", |o| sat64(o.stats.accepted_steps)),
+    int_out!(31, "solver.rhsEvaluations", Some(0.0), None, "Right-hand-side evaluations since the start",
+        |o| sat64(o.stats.rhs_evaluations)),
+    int_out!(32, "solver.events", Some(0.0), None, "Located switching events since the start", |o| sat64(o.stats.events)),
+    Variable {
+        name: "clutch.sticking",
+        vr: 10,
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        unit: "",
+        min: None,
+        max: None,
+        description: "Clutch damper friction sticking (exact contact model)",
+        access: Access::BoolOutput(|o| o.clutch_sticking),
+    },
+    // --- calculated parameters -------------------------------------------------------
+    calculated!(300, "inertia.wheelsVehicle", "kg.m2", "Wheels + vehicle inertia I_WV = I_wheels + m r_w^2", |p| p
+        .inertia_wheels_vehicle()),
+    calculated!(301, "ratio.gear3", "1", "3rd-gear ratio alpha_G = R_3O / R_3I", |p| p.ratio_gear3()),
+    calculated!(302, "ratio.finalDrive", "1", "Final-drive ratio alpha_D = R_DF / R_FD", |p| p.ratio_final_drive()),
+    calculated!(310, "modal.f1", "Hz", "1st elastic natural frequency of the linearised model (surging)", |p| modal_frequency(p, 0)),
+    calculated!(311, "modal.f2", "Hz", "2nd elastic natural frequency (gearbox mode)", |p| modal_frequency(p, 1)),
+    calculated!(312, "modal.f3", "Hz", "3rd elastic natural frequency (clutch-hub mode)", |p| modal_frequency(p, 2)),
+    calculated!(313, "modal.f4", "Hz", "4th elastic natural frequency", |p| modal_frequency(p, 3)),
+    calculated!(314, "modal.f5", "Hz", "5th elastic natural frequency", |p| modal_frequency(p, 4)),
+    calculated!(315, "modal.f6", "Hz", "6th elastic natural frequency", |p| modal_frequency(p, 5)),
+    // --- parameters: inertias ---------------------------------------------------------
+    real_param!(1000, "inertia.engine", inertia_engine, FIXED, "kg.m2", Some(1e-4), Some(10.0), "Engine + flywheel inertia I_EF"),
+    real_param!(1001, "inertia.clutchHub", inertia_clutch_hub, FIXED, "kg.m2", Some(1e-6), Some(1.0), "Clutch hub + driven disc inertia I_C"),
+    real_param!(1002, "inertia.inputShaft", inertia_input_shaft, FIXED, "kg.m2", Some(1e-6), Some(1.0),
+        "Input shaft + speed gears inertia I_IS"),
+    real_param!(1003, "inertia.outputShaftA", inertia_output_shaft_a, FIXED, "kg.m2", Some(1e-6), Some(1.0),
+        "Output shaft part at the 3rd-gear wheel I_OSa"),
+    real_param!(1004, "inertia.outputShaftB", inertia_output_shaft_b, FIXED, "kg.m2", Some(1e-6), Some(1.0),
+        "Output shaft part at the final-drive pinion I_OSb"),
+    real_param!(1005, "inertia.differential", inertia_differential, FIXED, "kg.m2", Some(1e-5), Some(10.0),
+        "Differential + final-drive wheel inertia I_DF"),
+    real_param!(1006, "inertia.wheels", inertia_wheels, FIXED, "kg.m2", POS, Some(100.0), "Rotating inertia of the four wheels"),
+    real_param!(1007, "vehicle.mass", vehicle_mass, FIXED, "kg", Some(1.0), Some(1.0e5), "Vehicle mass"),
+    real_param!(1008, "vehicle.tyreRadius", tyre_radius, FIXED, "m", Some(0.05), Some(2.0), "Dynamic tyre rolling radius r_w"),
+    // --- clutch damper ------------------------------------------------------------------
+    real_param!(1010, "clutch.k11", clutch_k11, FIXED, "N.m/rad", Some(1e-3), Some(1e6), "1st-stage (pre-damper) stiffness, positive side kC11"),
+    real_param!(1011, "clutch.k21", clutch_k21, FIXED, "N.m/rad", Some(1e-3), Some(1e6), "2nd-stage stiffness, positive side kC21"),
+    real_param!(1012, "clutch.k12", clutch_k12, FIXED, "N.m/rad", Some(1e-3), Some(1e6), "1st-stage stiffness, negative side kC12"),
+    real_param!(1013, "clutch.k22", clutch_k22, FIXED, "N.m/rad", Some(1e-3), Some(1e6), "2nd-stage stiffness, negative side kC22"),
+    real_param!(1014, "clutch.phi11", clutch_phi11, FIXED, "rad", Some(1e-6), Some(1.0), "Stage transition angle, positive side phi11"),
+    real_param!(1015, "clutch.phi12", clutch_phi12, FIXED, "rad", Some(-1.0), Some(-1e-6), "Stage transition angle, negative side phi12"),
+    real_param!(1016, "clutch.H1", clutch_h1, FIXED, "N.m", POS, Some(1e3), "Hysteresis (friction loop width) in the 1st stage H1"),
+    real_param!(1017, "clutch.H2", clutch_h2, FIXED, "N.m", POS, Some(1e3), "Hysteresis in the 2nd stage H2"),
+    real_param!(1018, "clutch.frictionVelocityScale", friction_velocity_scale, FIXED, "rad/s", Some(1e-9), Some(10.0),
+        "Smoothed contact model only: relative speed v_eps of sign(v) ~ (2/pi) atan(v / v_eps) in the friction"),
+    // --- lashes and contacts ----------------------------------------------------------------
+    real_param!(1020, "inputSpline.stiffness", input_spline_stiffness, FIXED, "N.m/rad", Some(1.0), Some(1e9), "Hub-spline contact stiffness k_IS"),
+    real_param!(1021, "inputSpline.lash", input_spline_lash, FIXED, "rad", POS, Some(0.2), "Hub-spline lash, half the free play b_IS"),
+    real_param!(1022, "gear3.stiffness", gear3_stiffness, FIXED, "N/m", Some(1e3), Some(1e11), "3rd-gear mesh stiffness k_G"),
+    real_param!(1023, "gear3.backlash", gear3_backlash, FIXED, "m", POS, Some(1e-2), "3rd-gear backlash, half the free play b_G"),
+    real_param!(1024, "gear3.radiusInput", gear3_radius_input, FIXED, "m", Some(1e-3), Some(1.0), "3rd-gear input wheel base radius R_3I"),
+    real_param!(1025, "gear3.radiusOutput", gear3_radius_output, FIXED, "m", Some(1e-3), Some(1.0), "3rd-gear output wheel base radius R_3O"),
+    real_param!(1026, "outputShaft.stiffness", output_shaft_stiffness, FIXED, "N.m/rad", Some(1.0), Some(1e9), "Output shaft torsional stiffness k_OS"),
+    real_param!(1027, "finalDrive.stiffness", final_drive_stiffness, FIXED, "N/m", Some(1e3), Some(1e11), "Final-drive mesh stiffness k_D"),
+    real_param!(1028, "finalDrive.backlash", final_drive_backlash, FIXED, "m", POS, Some(1e-2), "Final-drive backlash, half the free play b_D"),
+    real_param!(1029, "finalDrive.radiusPinion", final_drive_radius_pinion, FIXED, "m", Some(1e-3), Some(1.0), "Final-drive pinion base radius R_FD"),
+    real_param!(1030, "finalDrive.radiusWheel", final_drive_radius_wheel, FIXED, "m", Some(1e-3), Some(1.0), "Final-drive wheel base radius R_DF"),
+    real_param!(1031, "driveShaft.stiffness", drive_shaft_stiffness, FIXED, "N.m/rad", Some(1.0), Some(1e9),
+        "Drive-shaft spline + half-shafts stiffness k_DS"),
+    real_param!(1032, "driveShaft.lash", drive_shaft_lash, FIXED, "rad", POS, Some(0.2), "Drive-shaft spline lash, half the free play b_DS"),
+    // --- transaxle drag ------------------------------------------------------------------------
+    real_param!(1040, "transaxle.dragInputShaft", drag_input_shaft, FIXED, "N.m", POS, Some(100.0), "Reference drag on the input shaft T_D0,1"),
+    real_param!(1041, "transaxle.dragOutputShaft", drag_output_shaft, FIXED, "N.m", POS, Some(100.0), "Reference drag on the output shaft T_D0,2"),
+    real_param!(1042, "transaxle.dragDifferential", drag_differential, FIXED, "N.m", POS, Some(100.0), "Reference drag on the differential T_D0,3"),
+    real_param!(1043, "transaxle.oilTemperature", oil_temperature, TUNABLE, "K", Some(220.0), Some(450.0), "Gearbox oil temperature"),
+    real_param!(1044, "transaxle.referenceTemperature", drag_reference_temperature, FIXED, "K", Some(220.0), Some(450.0),
+        "Oil temperature at which the temperature factor of the drag is 1"),
+    real_param!(1045, "transaxle.temperatureCoefficient", drag_temperature_coefficient, FIXED, "1/K", Some(0.0), Some(0.2),
+        "d in g_Gamma = exp(-d (T - T_ref))"),
+    real_param!(1046, "transaxle.referenceSpeed", drag_reference_speed, FIXED, "rad/s", Some(1.0), Some(2000.0),
+        "Engine speed at which the speed factor of the drag is 1"),
+    real_param!(1047, "transaxle.a1", drag_a1, FIXED, "1", POS, Some(10.0), "Constant part a1 of g_Omega = a1 + a2 s + a3 s^2"),
+    real_param!(1048, "transaxle.a2", drag_a2, FIXED, "1", POS, Some(10.0), "Linear part a2 of g_Omega"),
+    real_param!(1049, "transaxle.a3", drag_a3, FIXED, "1", POS, Some(10.0), "Quadratic part a3 of g_Omega"),
+    // --- road load -----------------------------------------------------------------------------
+    real_param!(1050, "road.rollingCoefficient", rolling_coefficient, FIXED, "1", POS, Some(0.1), "Rolling resistance coefficient"),
+    real_param!(1051, "road.dragArea", drag_area, FIXED, "m2", POS, Some(10.0), "Aerodynamic drag area C_d A"),
+    real_param!(1052, "road.airDensity", air_density, FIXED, "kg/m3", POS, Some(2.0), "Air density"),
+    real_param!(1053, "road.grade", road_grade, TUNABLE, "rad", Some(-0.5), Some(0.5), "Road grade angle, positive uphill"),
+    real_param!(1054, "road.brakeTorque", brake_torque, TUNABLE, "N.m", POS, Some(1e4), "Brake torque at the wheels"),
+    // --- damping and numerics --------------------------------------------------------------------
+    real_param!(1060, "damping.ratio", damping_ratio, FIXED, "1", POS, Some(1.0), "Viscous damping ratio zeta (modal or per element)"),
+    real_param!(1061, "contact.sigma", smoothing_sigma, FIXED, "1", Some(1.0), Some(1e12),
+        "Smoothed contact model only: sigma of (2/pi) atan(sigma x), x normalised by the element clearance"),
+    real_param!(1062, "solver.tolerance", tolerance, FIXED, "1", Some(1e-12), Some(1e-2), "Relative error tolerance of the integrator"),
+    real_param!(1063, "init.engineSpeed", initial_engine_speed, FIXED, "rad/s", Some(0.0), Some(1200.0),
+        "Engine speed of the consistent initial state"),
+    Variable {
+        name: "contact.model",
+        vr: 1000,
+        causality: P,
+        variability: FIXED,
+        unit: "",
+        min: Some(0.0),
+        max: Some(1.0),
+        description: "Contact laws: 0 exact piecewise with located switching points, 1 smoothed with sigma (paper)",
+        access: Access::IntParam {
+            get: |p| p.contact_model as i32,
+            set: |p, v| {
+                p.contact_model = match v {
+                    0 => ContactModel::Exact,
+                    1 => ContactModel::Smoothed,
+                    _ => return false,
+                };
+                true
+            },
+        },
+    },
+    Variable {
+        name: "damping.model",
+        vr: 1001,
+        causality: P,
+        variability: FIXED,
+        unit: "",
+        min: Some(0.0),
+        max: Some(1.0),
+        description: "Damping: 0 constant modal matrix of the linearised model (paper), 1 element dampers acting in contact only",
+        access: Access::IntParam {
+            get: |p| p.damping_model as i32,
+            set: |p, v| {
+                p.damping_model = match v {
+                    0 => DampingModel::ModalConstant,
+                    1 => DampingModel::ElementContact,
+                    _ => return false,
+                };
+                true
+            },
+        },
+    },
+    Variable {
+        name: "road.enabled",
+        vr: 1000,
+        causality: P,
+        variability: FIXED,
+        unit: "",
+        min: None,
+        max: None,
+        description: "Internal road-load model on (roadDragTorque is always added)",
+        access: Access::BoolParam { get: |p| p.road_load_enabled, set: |p, v| p.road_load_enabled = v },
+    },
+];
+
+fn sat(v: u32) -> i32 {
+    i32::try_from(v).unwrap_or(i32::MAX)
+}
+
+fn sat64(v: u64) -> i32 {
+    i32::try_from(v).unwrap_or(i32::MAX)
+}
+
+/// Index into `VARIABLES` of the variable of a type with a value reference.
+pub fn find(var_type: VarType, vr: u32) -> Option<&'static Variable> {
+    VARIABLES.iter().find(|v| v.vr == vr && v.var_type() == var_type)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    #[test]
+    fn names_and_value_references_are_unique() {
+        let mut names = HashSet::new();
+        let mut refs = HashSet::new();
+        for v in VARIABLES {
+            assert!(names.insert(v.name), "duplicate name {}", v.name);
+            assert!(refs.insert((v.vr, v.var_type() as u8)), "duplicate vr {} for {}", v.vr, v.name);
+        }
+    }
+
+    #[test]
+    fn defaults_lie_in_their_ranges() {
+        let p = Params::default();
+        for v in VARIABLES {
+            let value = match v.access {
+                Access::RealParam { get, .. } => get(&p),
+                Access::IntParam { get, .. } => f64::from(get(&p)),
+                Access::Input { start, .. } => start,
+                _ => continue,
+            };
+            assert!(v.min.is_none_or(|m| value >= m) && v.max.is_none_or(|m| value <= m), "{} = {value}", v.name);
+        }
+    }
+
+    #[test]
+    fn every_real_parameter_setter_writes_what_its_getter_reads() {
+        for v in VARIABLES {
+            if let Access::RealParam { get, set } = v.access {
+                let mut p = Params::default();
+                let x = get(&p) * 0.5 + 0.123;
+                set(&mut p, x);
+                assert_eq!(get(&p), x, "{}", v.name);
+                // ...and nothing else: every other parameter keeps its default
+                let d = Params::default();
+                for w in VARIABLES {
+                    if let Access::RealParam { get: g2, .. } = w.access {
+                        if w.name != v.name {
+                            assert_eq!(g2(&p), g2(&d), "setting {} changed {}", v.name, w.name);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

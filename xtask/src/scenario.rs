@@ -1,0 +1,145 @@
+//! Runs a paper scenario (MODEL.md §7) through the FMI ABI of a packaged FMU.
+
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+use driveline_clunk::scenarios::TorqueEvent;
+
+use crate::importer::Fmu;
+
+/// Time before the torque event, so the quasi-static start is visible [s].
+pub const LEAD_TIME: f64 = 0.1;
+/// Simulated time after the event start [s].
+pub const AFTER_EVENT: f64 = 0.5;
+
+pub const RECORDED: &[&str] = &[
+    "torque.engine",
+    "speed.engine",
+    "speed.inputShaft",
+    "speed.outputShaftA",
+    "speed.differential",
+    "speed.wheels",
+    "speedReferred.differential",
+    "torque.clutch",
+    "torque.finalDrive",
+    "torque.driveShaft",
+    "accel.differential",
+    "drag.engineReferred",
+    "torque.roadLoad",
+    "clutch.deflection",
+    "lash.inputSpline.displacement",
+    "lash.gear3.displacement",
+    "lash.finalDrive.displacement",
+    "lash.driveShaft.displacement",
+    "displacement.inputShaftToDifferential",
+];
+pub const RECORDED_INT: &[&str] = &[
+    "lash.inputSpline.contact",
+    "lash.gear3.contact",
+    "lash.finalDrive.contact",
+    "lash.driveShaft.contact",
+    "lash.inputSpline.impacts",
+    "lash.gear3.impacts",
+    "lash.finalDrive.impacts",
+    "lash.driveShaft.impacts",
+    "solver.steps",
+    "solver.rhsEvaluations",
+    "solver.events",
+];
+
+pub struct Trace {
+    pub time: Vec<f64>,
+    pub real: Vec<Vec<f64>>,
+    pub int: Vec<Vec<i32>>,
+    /// Wall time spent inside fmi2DoStep and the input setters.
+    pub stepping: Duration,
+}
+
+impl Trace {
+    pub fn real(&self, name: &str) -> &[f64] {
+        let i = RECORDED.iter().position(|n| *n == name).expect("recorded variable");
+        &self.real[i]
+    }
+    pub fn int(&self, name: &str) -> &[i32] {
+        let i = RECORDED_INT.iter().position(|n| *n == name).expect("recorded variable");
+        &self.int[i]
+    }
+    pub fn last_int(&self, name: &str) -> i32 {
+        *self.int(name).last().unwrap_or(&0)
+    }
+
+    pub fn csv(&self) -> String {
+        let mut s = String::from("time");
+        for n in RECORDED.iter().chain(RECORDED_INT) {
+            s.push(',');
+            s.push_str(n);
+        }
+        s.push('\n');
+        for k in 0..self.time.len() {
+            let _ = write!(s, "{:?}", self.time[k]);
+            for col in &self.real {
+                let _ = write!(s, ",{:?}", col[k]);
+            }
+            for col in &self.int {
+                let _ = write!(s, ",{}", col[k]);
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
+
+/// Simulates `event` (starting at `LEAD_TIME`) with communication step `dt`;
+/// parameters are set by name before initialisation.
+pub fn run(fmu: &Fmu, event: &TorqueEvent, dt: f64, reals: &[(&str, f64)], ints: &[(&str, i32)]) -> Result<Trace, String> {
+    let stop = LEAD_TIME + AFTER_EVENT;
+    let mut inst = fmu.instantiate("scenario", false)?;
+    inst.setup(0.0, Some(stop))?;
+    for (name, v) in reals {
+        inst.set_reals(&[fmu.vr(name)?], &[*v])?;
+    }
+    for (name, v) in ints {
+        inst.set_integers(&[fmu.vr(name)?], &[*v])?;
+    }
+    let torque_vr = fmu.vr("engineTorque")?;
+    inst.enter_initialization()?;
+    inst.set_reals(&[torque_vr], &[event.torque(0.0).0])?;
+    inst.exit_initialization()?;
+
+    let real_vrs: Vec<u32> = RECORDED.iter().map(|n| fmu.vr(n)).collect::<Result<_, _>>()?;
+    let int_vrs: Vec<u32> = RECORDED_INT.iter().map(|n| fmu.vr(n)).collect::<Result<_, _>>()?;
+    let steps = (stop / dt).round() as usize;
+    let mut trace = Trace {
+        time: Vec::with_capacity(steps + 1),
+        real: vec![Vec::with_capacity(steps + 1); RECORDED.len()],
+        int: vec![Vec::with_capacity(steps + 1); RECORDED_INT.len()],
+        stepping: Duration::ZERO,
+    };
+    let mut reals_now = vec![0.0; real_vrs.len()];
+    let mut ints_now = vec![0; int_vrs.len()];
+    let mut record = |inst: &mut crate::importer::Instance, t: f64, trace: &mut Trace| -> Result<(), String> {
+        inst.get_reals(&real_vrs, &mut reals_now)?;
+        inst.get_integers(&int_vrs, &mut ints_now)?;
+        trace.time.push(t);
+        for (col, v) in trace.real.iter_mut().zip(&reals_now) {
+            col.push(*v);
+        }
+        for (col, v) in trace.int.iter_mut().zip(&ints_now) {
+            col.push(*v);
+        }
+        Ok(())
+    };
+    record(&mut inst, 0.0, &mut trace)?;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let (torque, rate) = event.torque(t);
+        let start = Instant::now();
+        inst.set_reals(&[torque_vr], &[torque])?;
+        inst.set_input_rates(&[torque_vr], &[rate])?;
+        inst.do_step(t, dt)?;
+        trace.stepping += start.elapsed();
+        record(&mut inst, t + dt, &mut trace)?;
+    }
+    inst.terminate()?;
+    Ok(trace)
+}
