@@ -114,7 +114,8 @@ mod tests {
         for shape in [Shape::Step, Shape::Ramp, Shape::Exponential] {
             let ev = TorqueEvent::new(Event::TipIn, shape, 0.1);
             assert_eq!(ev.torque(0.0).0, -20.0);
-            assert!((ev.torque(1.0).0 - 80.0).abs() < 1e-6);
+            // shape C is 100·e^(−18) ≈ 1.5e-6 N·m short of 80 after 18 time constants
+            assert!((ev.torque(1.0).0 - 80.0).abs() < 1e-5);
         }
         let b = TorqueEvent::new(Event::TipOut, Shape::Ramp, 0.0);
         assert!((b.torque(0.025).0 - 30.0).abs() < 1e-12);

@@ -68,6 +68,13 @@ impl HybridSystem<N_STATES> for Plant {
     fn error_scale(&self, i: usize) -> f64 {
         self.driveline.error_scale(i)
     }
+
+    #[inline]
+    fn relative_weight(&self, i: usize) -> f64 {
+        // Speeds are controlled absolutely: the vehicle's speed is no reason to
+        // let the bodies' relative motion be less accurate.
+        if i < SPEED { 1.0 } else { 0.0 }
+    }
 }
 
 #[derive(Clone, Debug)]

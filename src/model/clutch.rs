@@ -136,6 +136,21 @@ impl ClutchDamper {
         }
     }
 
+    /// Elastic energy `∫0^d T_S(x) dx` (piecewise quadratic).
+    pub fn elastic_energy(&self, d: f64) -> f64 {
+        if d >= 0.0 {
+            let a = d.min(self.phi11);
+            let e1 = 0.5 * self.k11 * a * a;
+            let b = (d - self.phi11).max(0.0);
+            e1 + self.k11 * self.phi11 * b + 0.5 * self.k21 * b * b
+        } else {
+            let a = d.max(self.phi12);
+            let e1 = 0.5 * self.k12 * a * a;
+            let b = (d - self.phi12).min(0.0);
+            e1 + self.k12 * self.phi12 * b + 0.5 * self.k22 * b * b
+        }
+    }
+
     /// Switching functions of the exact law: zero at `phi12`, 0 and `phi11`.
     #[inline]
     pub fn switching(&self, d: f64) -> [f64; 3] {
@@ -205,6 +220,16 @@ mod tests {
         let c = paper_damper();
         for t in [-300.0, -2.0, -0.1, 0.0, 0.1, 4.0, 300.0] {
             assert!((c.elastic(c.deflection_for(t)) - t).abs() < 1e-9, "{t}");
+        }
+    }
+
+    #[test]
+    fn elastic_energy_is_the_integral_of_the_torque() {
+        let c = paper_damper();
+        for d in [-0.2, -0.07, -0.01, 0.0, 0.03, 0.087, 0.2] {
+            let h = 1e-7;
+            let slope = (c.elastic_energy(d + h) - c.elastic_energy(d - h)) / (2.0 * h);
+            assert!((slope - c.elastic(d)).abs() < 1e-5, "{d}: {slope} vs {}", c.elastic(d));
         }
     }
 

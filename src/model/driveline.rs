@@ -397,6 +397,44 @@ impl Driveline {
         }
     }
 
+    /// Kinetic energy of the seven bodies [J].
+    pub fn kinetic_energy(&self, y: &[f64; N_STATES]) -> f64 {
+        (0..N_BODIES).map(|i| 0.5 * self.inertia[i] * y[SPEED + i] * y[SPEED + i]).sum()
+    }
+
+    /// Elastic energy of the exact laws [J] (clutch curve, lashes, output shaft).
+    pub fn elastic_energy(&self, y: &[f64; N_STATES]) -> f64 {
+        self.clutch.elastic_energy(y[0])
+            + 0.5 * self.k_os * y[3] * y[3]
+            + (0..4).map(|l| self.lashes[l].energy(y[LASH_STATE[l]])).sum::<f64>()
+    }
+
+    /// Power dissipated by viscous damping (modal matrix or element dampers) [W].
+    pub fn damping_power(&self, y: &[f64; N_STATES], modes: &Modes) -> f64 {
+        let w = &y[SPEED..];
+        let mut p = 0.0;
+        for i in 0..N_BODIES {
+            for j in 0..N_BODIES {
+                p += w[i] * self.damping[i][j] * w[j];
+            }
+        }
+        let rates = self.deflection_rates(w);
+        for e in 0..6 {
+            let c = self.element_damping[e];
+            if c != 0.0 {
+                let active = match e {
+                    0 | 3 => 1.0,
+                    _ => {
+                        let l = LASH_STATE.iter().position(|&s| s == e).expect("a lash element");
+                        self.contact_weight(l, y[e], modes)
+                    }
+                };
+                p += c * rates[e] * rates[e] * active;
+            }
+        }
+        p
+    }
+
     /// Relative displacement across lash `l` (rad or m).
     pub fn lash_displacement(&self, y: &[f64; N_STATES], l: usize) -> f64 {
         y[LASH_STATE[l]]

@@ -94,6 +94,12 @@ impl Lash {
         }
     }
 
+    /// Elastic energy stored in contact, `½ k (|d| − b)²` beyond the clearance.
+    pub fn energy(&self, d: f64) -> f64 {
+        let pen = (d.abs() - self.half_play).max(0.0);
+        0.5 * self.stiffness * pen * pen
+    }
+
     /// Switching functions of the exact law: zero on each flank.
     #[inline]
     pub fn switching(&self, d: f64) -> [f64; 2] {
@@ -139,6 +145,16 @@ mod tests {
             last = err;
         }
         assert!(last < 1e-3 * LASH.stiffness * LASH.half_play);
+    }
+
+    #[test]
+    fn energy_is_the_integral_of_the_load() {
+        for d in [-5e-3, -2.5e-3, 0.0, 1e-3, 2.5e-3, 5e-3] {
+            let h = 1e-7;
+            let slope = (LASH.energy(d + h) - LASH.energy(d - h)) / (2.0 * h);
+            // central difference of a piecewise quadratic: exact up to round-off
+            assert!((slope - LASH.load(d)).abs() < 1e-6, "{d}");
+        }
     }
 
     #[test]

@@ -134,7 +134,7 @@ impl<const N: usize> Dopri5<N> {
     }
 
     fn scale<S: HybridSystem<N>>(&self, sys: &S, i: usize, a: f64, b: f64) -> f64 {
-        self.rtol * (sys.error_scale(i) + a.abs().max(b.abs()))
+        self.rtol * (sys.error_scale(i) + sys.relative_weight(i) * a.abs().max(b.abs()))
     }
 
     /// Initial step after Hairer's `hinit`, simplified: the step at which an

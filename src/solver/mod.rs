@@ -35,4 +35,11 @@ pub trait HybridSystem<const N: usize> {
 
     /// Absolute tolerance of each component, per unit of relative tolerance.
     fn error_scale(&self, i: usize) -> f64;
+
+    /// Weight of the component's own magnitude in its tolerance (1 = relative
+    /// error control, 0 = absolute only, for quantities whose size says nothing
+    /// about the accuracy needed, such as a rigid-body speed).
+    fn relative_weight(&self, _i: usize) -> f64 {
+        1.0
+    }
 }
