@@ -276,6 +276,16 @@ pub static VARIABLES: &[Variable] = &[
         .lash_displacement[GEAR3]
         / p.gear3_radius_input
         + p.ratio_gear3() * (o.output_shaft_deflection + o.lash_displacement[FINAL_DRIVE] / p.final_drive_radius_pinion)),
+    // --- outputs: clunk metrics (definitions in crate::metrics) ---------------------
+    real_out!(70, "clunk.Q1", "rpm", "Q1: largest speed change of the engine-referred differential within clunk.impactWindow of a final-drive impact",
+        |o, p| o.metrics.q1()),
+    real_out!(71, "clunk.Q2", "rad/s2", "Q2: peak-to-peak differential acceleration since clunk.windowStart", |o, p| o.metrics.q2()),
+    real_out!(72, "clunk.Q3", "N.m", "Q3: largest final-drive torque |R_DF F_D| within clunk.impactWindow of an impact", |o, p| o
+        .metrics
+        .q3()),
+    int_out!(40, "clunk.Q4", Some(0.0), Some(4.0), "Q4: nature of the final-drive impacts: 0 none, 1 S(1), 2 S(m), 3 D(1), 4 D(m)",
+        |o| o.metrics.q4() as i32),
+    int_out!(41, "clunk.impacts", Some(0.0), None, "Final-drive impacts since clunk.windowStart", |o| sat(o.metrics.impacts())),
     // --- integer outputs -----------------------------------------------------------
     int_out!(10, "lash.inputSpline.contact", Some(-1.0), Some(1.0), "Hub-spline contact: -1 coast flank, 0 free, +1 drive flank",
         |o| o.contact[INPUT_SPLINE].as_i32()),
@@ -386,6 +396,10 @@ pub static VARIABLES: &[Variable] = &[
     real_param!(1062, "solver.tolerance", tolerance, FIXED, "1", Some(1e-12), Some(1e-2), "Relative error tolerance of the integrator"),
     real_param!(1063, "init.engineSpeed", initial_engine_speed, FIXED, "rad/s", Some(0.0), Some(1200.0),
         "Engine speed of the consistent initial state"),
+    real_param!(1070, "clunk.windowStart", clunk_window_start, TUNABLE, "s", None, None,
+        "Time from which the clunk metrics are measured (set it to the start of the torque event)"),
+    real_param!(1071, "clunk.impactWindow", clunk_impact_window, FIXED, "s", Some(1e-5), Some(1.0),
+        "Time after each final-drive impact over which Q1 and Q3 are taken"),
     Variable {
         name: "contact.model",
         vr: 1000,

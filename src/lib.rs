@@ -11,6 +11,7 @@
 #[allow(non_upper_case_globals)]
 pub mod fmi2;
 pub mod linear;
+pub mod metrics;
 pub mod model;
 pub mod scenarios;
 pub mod simulation;

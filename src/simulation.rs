@@ -4,6 +4,8 @@
 
 use crate::model::driveline::{Friction, N_STATES, SPEED};
 use crate::model::lash::Contact;
+use crate::metrics::ClunkMetrics;
+use crate::model::driveline::FINAL_DRIVE;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
 use crate::solver::{Dopri5, HybridSystem, MAX_EVENTS, SolverError, Stats};
 
@@ -20,8 +22,29 @@ pub struct Plant {
     pub modes: Modes,
     pub inputs: Inputs,
     pub impacts: ImpactCounts,
+    pub metrics: ClunkMetrics,
     /// Contact states after the last accepted step (smoothed model bookkeeping).
     last_contacts: [Contact; 4],
+    /// Engine-referred differential speed per rad/s, in rpm.
+    referred_rpm: f64,
+    final_drive_radius: f64,
+}
+
+impl Plant {
+    fn final_drive_impact(&mut self, t: f64, flank: Contact) {
+        self.impacts.count[FINAL_DRIVE] += 1;
+        self.metrics.impact(t, flank.as_i32() as i8);
+    }
+
+    fn sample_metrics(&mut self, t: f64, y: &[f64; N_STATES], accel_differential: f64) {
+        let speed = y[SPEED + 5] * self.referred_rpm;
+        let torque = self.driveline.lashes[FINAL_DRIVE].load_in(y[4], self.modes.lash[FINAL_DRIVE]);
+        let torque = match self.driveline.contact_model() {
+            ContactModel::Exact => torque,
+            ContactModel::Smoothed => self.driveline.lashes[FINAL_DRIVE].load_smoothed(y[4], self.driveline.params.smoothing_sigma),
+        } * self.final_drive_radius;
+        self.metrics.sample(t, speed, accel_differential, torque);
+    }
 }
 
 impl HybridSystem<N_STATES> for Plant {
@@ -47,21 +70,30 @@ impl HybridSystem<N_STATES> for Plant {
 
     fn on_event(&mut self, t: f64, y: &[f64; N_STATES], index: usize) {
         if let Some(l) = self.driveline.switch(t, y, &mut self.modes, &self.inputs, index) {
-            self.impacts.count[l] += 1;
+            if l == FINAL_DRIVE {
+                self.final_drive_impact(t, self.modes.lash[l]);
+            } else {
+                self.impacts.count[l] += 1;
+            }
         }
         self.last_contacts = self.driveline.contacts(y, &self.modes);
     }
 
-    fn on_step(&mut self, _t: f64, y: &[f64; N_STATES]) {
+    fn on_step_with_derivative(&mut self, t: f64, y: &[f64; N_STATES], dy: &[f64; N_STATES]) {
         if self.driveline.contact_model() == ContactModel::Smoothed {
             let now = self.driveline.contacts(y, &self.modes);
             for l in 0..4 {
                 if now[l] != Contact::Free && now[l] != self.last_contacts[l] {
-                    self.impacts.count[l] += 1;
+                    if l == FINAL_DRIVE {
+                        self.final_drive_impact(t, now[l]);
+                    } else {
+                        self.impacts.count[l] += 1;
+                    }
                 }
             }
             self.last_contacts = now;
         }
+        self.sample_metrics(t, y, dy[SPEED + 5]);
     }
 
     #[inline]
@@ -97,6 +129,7 @@ pub struct Observation {
     pub output_shaft_deflection: f64,
     pub clutch_sticking: bool,
     pub impacts: ImpactCounts,
+    pub metrics: ClunkMetrics,
     pub stats: Stats,
 }
 
@@ -113,7 +146,32 @@ pub struct SimulationState {
     pub modes: Modes,
     pub inputs: Inputs,
     pub impacts: ImpactCounts,
+    pub metrics: ClunkMetrics,
     pub last_contacts: [Contact; 4],
+}
+
+impl Plant {
+    fn assemble(
+        driveline: Driveline,
+        params: &Params,
+        modes: Modes,
+        inputs: Inputs,
+        impacts: ImpactCounts,
+        metrics: ClunkMetrics,
+        last_contacts: [Contact; 4],
+    ) -> Plant {
+        let referred_rpm = params.ratio_gear3() * params.ratio_final_drive() * 30.0 / std::f64::consts::PI;
+        Plant {
+            driveline,
+            modes,
+            inputs,
+            impacts,
+            metrics,
+            last_contacts,
+            referred_rpm,
+            final_drive_radius: params.final_drive_radius_wheel,
+        }
+    }
 }
 
 impl Simulation {
@@ -127,7 +185,8 @@ impl Simulation {
             driveline.resolve_friction(t0, &y0, &mut modes, &inputs);
         }
         let last_contacts = driveline.contacts(&y0, &modes);
-        let plant = Plant { driveline, modes, inputs, impacts: ImpactCounts::default(), last_contacts };
+        let metrics = ClunkMetrics::new(params.clunk_window_start, params.clunk_impact_window);
+        let plant = Plant::assemble(driveline, params, modes, inputs, ImpactCounts::default(), metrics, last_contacts);
         let solver = Dopri5::new(t0, y0, params.tolerance);
         Simulation { plant, solver }
     }
@@ -175,6 +234,7 @@ impl Simulation {
             output_shaft_deflection: y[3],
             clutch_sticking: self.plant.modes.friction == Friction::Stick,
             impacts: self.plant.impacts,
+            metrics: self.plant.metrics,
             stats: self.solver.stats,
         }
     }
@@ -191,6 +251,7 @@ impl Simulation {
             modes: self.plant.modes,
             inputs: self.plant.inputs,
             impacts: self.plant.impacts,
+            metrics: self.plant.metrics,
             last_contacts: self.plant.last_contacts,
         }
     }
@@ -198,7 +259,7 @@ impl Simulation {
     /// Rebuilds a simulation from parameters and a snapshot taken with them.
     pub fn restore(params: &Params, s: &SimulationState) -> Self {
         let driveline = Driveline::new(params);
-        let plant = Plant { driveline, modes: s.modes, inputs: s.inputs, impacts: s.impacts, last_contacts: s.last_contacts };
+        let plant = Plant::assemble(driveline, params, s.modes, s.inputs, s.impacts, s.metrics, s.last_contacts);
         let solver = Dopri5::from_parts(s.t, s.y, s.k1, s.h, s.err_old, params.tolerance, s.stats);
         Simulation { plant, solver }
     }
@@ -206,6 +267,7 @@ impl Simulation {
     /// A tunable parameter changed: rebuild the model laws, keep the state.
     pub fn retune(&mut self, params: &Params) {
         self.plant.driveline = Driveline::new(params);
+        self.plant.metrics.window_start = params.clunk_window_start;
         self.solver.invalidate_derivative();
     }
 }

@@ -9,6 +9,7 @@
 
 use super::instance::{Instance, State, validate_parameters};
 use super::variables::{Access, VARIABLES};
+use crate::metrics::ClunkMetrics;
 use crate::model::clutch::Stage;
 use crate::model::driveline::{Friction, Inputs, Modes, N_STATES};
 use crate::model::lash::Contact;
@@ -109,6 +110,7 @@ impl Snapshot {
                     p.f64(x);
                 }
                 s.impacts.count.iter().for_each(|c| p.u64(u64::from(*c)));
+                s.metrics.to_array().iter().for_each(|x| p.f64(*x));
                 s.last_contacts.iter().for_each(|c| p.u8(c.as_i32() as i8 as u8));
             }
         }
@@ -214,6 +216,11 @@ impl Snapshot {
                 for c in &mut impacts.count {
                     *c = u32::try_from(r.u64()?).map_err(|_| "serialized state: impact count out of range")?;
                 }
+                let mut m = [0.0; 13];
+                for x in &mut m {
+                    *x = r.f64()?;
+                }
+                let metrics = ClunkMetrics::from_array(&m).ok_or("serialized state: bad clunk-metric counters")?;
                 let mut last_contacts = [Contact::Free; 4];
                 for c in &mut last_contacts {
                     *c = Contact::from_i32(r.u8()? as i8 as i32).ok_or("serialized state: bad contact state")?;
@@ -222,7 +229,7 @@ impl Snapshot {
                 if !all_finite {
                     return Err("serialized state: non-finite time or state".into());
                 }
-                Some(SimulationState { t, y, k1, h, err_old, stats, modes: Modes { lash, stage, friction }, inputs, impacts, last_contacts })
+                Some(SimulationState { t, y, k1, h, err_old, stats, modes: Modes { lash, stage, friction }, inputs, impacts, metrics, last_contacts })
             }
             _ => return Err("serialized state: bad simulation flag".into()),
         };

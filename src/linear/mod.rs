@@ -4,6 +4,9 @@
 
 use nalgebra::{SMatrix, SVector, SymmetricEigen};
 
+pub mod calibration;
+pub mod dof19;
+
 use crate::model::params::Params;
 
 pub type Matrix7 = SMatrix<f64, 7, 7>;

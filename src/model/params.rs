@@ -151,6 +151,12 @@ pub struct Params {
     pub tolerance: f64,
     /// Engine speed of the consistent initial state [rad/s].
     pub initial_engine_speed: f64,
+
+    // --- clunk metrics (crate::metrics) -------------------------------------
+    /// Time from which the clunk metrics are measured [s].
+    pub clunk_window_start: f64,
+    /// Time after each impact over which Q1 and Q3 are taken [s].
+    pub clunk_impact_window: f64,
 }
 
 /// Standard gravity [m/s²].
@@ -159,17 +165,19 @@ pub const GRAVITY: f64 = 9.80665;
 impl Default for Params {
     fn default() -> Self {
         Params {
-            // A 1.6–2.0 l four-cylinder crank train with a dual-mass-free
-            // flywheel is 0.15–0.25 kg·m²; Table 1's engine row gives ~0.19.
-            inertia_engine: 0.19,
+            // A 1.6–2.0 l four-cylinder crank train with a single-mass
+            // flywheel and clutch cover is 0.15–0.25 kg·m².
+            inertia_engine: 0.1910,
             // Clutch hub + driven disc: 0.003–0.008 kg·m².
-            inertia_clutch_hub: 0.0056,
-            // Input shaft with five idler/fixed gears: 0.002–0.005 kg·m².
-            inertia_input_shaft: 0.0030,
-            inertia_output_shaft_a: 0.0040,
-            inertia_output_shaft_b: 0.0035,
-            // Differential cage + crown wheel: 0.03–0.08 kg·m².
-            inertia_differential: 0.050,
+            inertia_clutch_hub: 0.005661,
+            // Input shaft, its gears and the unloaded gears it drives: 0.002–0.006.
+            inertia_input_shaft: 0.004880,
+            // 3rd/4th output wheels, synchro hubs, idle 4th input wheel: 0.002–0.006.
+            inertia_output_shaft_a: 0.005496,
+            // Final-drive pinion with its shaft end: 0.0005–0.002 kg·m².
+            inertia_output_shaft_b: 0.001085,
+            // Differential cage + crown wheel + side gears: 0.02–0.06 kg·m².
+            inertia_differential: 0.02543,
             // Four 15-16" wheels with tyres, about 0.8 kg·m² each.
             inertia_wheels: 3.2,
             vehicle_mass: 1400.0,
@@ -189,21 +197,23 @@ impl Default for Params {
 
             // Hub-spline contact; Table 1's clutch-hub mode (329 Hz, hub
             // against the input shaft) needs a soft spline of order 1.5e4.
-            input_spline_stiffness: 1.47e4,
+            input_spline_stiffness: 1.474e4,
             input_spline_lash: 0.15_f64.to_radians(),
             // Spur/helical mesh stiffness 1e8–5e8 N/m; backlash 0.05–0.15 mm
             // total along the line of action.
-            gear3_stiffness: 2.0e8,
+            gear3_stiffness: 2.946e8,
             gear3_backlash: 0.04e-3,
             gear3_radius_input: 0.035,
             gear3_radius_output: 0.0455,
-            output_shaft_stiffness: 6.0e4,
-            final_drive_stiffness: 3.0e8,
+            // Output shaft of 30–35 mm over ~0.1 m: 0.6e5–1.5e5 N·m/rad.
+            output_shaft_stiffness: 1.000e5,
+            // Final-drive helical mesh, wider than the speed gears: 3e8–1e9 N/m.
+            final_drive_stiffness: 5.740e8,
             final_drive_backlash: 0.05e-3,
             final_drive_radius_pinion: 0.030,
             final_drive_radius_wheel: 0.120,
             // Two half-shafts of 25–30 mm diameter with CV joints in parallel.
-            drive_shaft_stiffness: 1.48e4,
+            drive_shaft_stiffness: 1.585e4,
             drive_shaft_lash: 0.3_f64.to_radians(),
 
             // About 3 N·m referred to the engine at 2500 rpm and 80 °C.
@@ -233,6 +243,10 @@ impl Default for Params {
             friction_velocity_scale: 1.0e-2,
             tolerance: 1.0e-6,
             initial_engine_speed: 2500.0 * std::f64::consts::PI / 30.0,
+            clunk_window_start: 0.0,
+            // About a quarter period of the 63 Hz gearbox mode: long enough for
+            // the impulsive speed change, short of the surge that follows.
+            clunk_impact_window: 0.005,
         }
     }
 }

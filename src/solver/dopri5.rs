@@ -304,7 +304,10 @@ impl<const N: usize> Dopri5<N> {
                 sys.on_event(self.t, &self.y, j);
                 sys.expected_signs(self.t, &self.y, &mut signs);
                 self.stats.events += 1;
-                self.k1_valid = false;
+                // New mode, new law: the next step's first stage is needed now.
+                sys.rhs(self.t, &self.y, &mut self.k1);
+                self.stats.rhs_evaluations += 1;
+                self.k1_valid = true;
                 // The step was good up to the event: keep its size as proposal.
                 self.h = h_natural.max(h_next.min(h_natural));
             } else {
@@ -316,7 +319,7 @@ impl<const N: usize> Dopri5<N> {
                     return Err(SolverError::NonFinite { t: self.t });
                 }
             }
-            sys.on_step(self.t, &self.y);
+            sys.on_step_with_derivative(self.t, &self.y, &self.k1);
         }
         Ok(())
     }

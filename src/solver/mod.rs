@@ -33,6 +33,12 @@ pub trait HybridSystem<const N: usize> {
     /// Called after every accepted step (and every event) with the state reached.
     fn on_step(&mut self, _t: f64, _y: &[f64; N]) {}
 
+    /// As `on_step`, with the derivative at that point when the integrator has
+    /// it at no cost (DOPRI5's last stage).
+    fn on_step_with_derivative(&mut self, t: f64, y: &[f64; N], _dy: &[f64; N]) {
+        self.on_step(t, y);
+    }
+
     /// Absolute tolerance of each component, per unit of relative tolerance.
     fn error_scale(&self, i: usize) -> f64;
 

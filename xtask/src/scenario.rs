@@ -32,6 +32,9 @@ pub const RECORDED: &[&str] = &[
     "lash.finalDrive.displacement",
     "lash.driveShaft.displacement",
     "displacement.inputShaftToDifferential",
+    "clunk.Q1",
+    "clunk.Q2",
+    "clunk.Q3",
 ];
 pub const RECORDED_INT: &[&str] = &[
     "lash.inputSpline.contact",
@@ -45,6 +48,8 @@ pub const RECORDED_INT: &[&str] = &[
     "solver.steps",
     "solver.rhsEvaluations",
     "solver.events",
+    "clunk.Q4",
+    "clunk.impacts",
 ];
 
 pub struct Trace {
@@ -66,6 +71,9 @@ impl Trace {
     }
     pub fn last_int(&self, name: &str) -> i32 {
         *self.int(name).last().unwrap_or(&0)
+    }
+    pub fn last_real(&self, name: &str) -> f64 {
+        *self.real(name).last().unwrap_or(&f64::NAN)
     }
 
     pub fn csv(&self) -> String {
@@ -95,6 +103,7 @@ pub fn run(fmu: &Fmu, event: &TorqueEvent, dt: f64, reals: &[(&str, f64)], ints:
     let stop = LEAD_TIME + AFTER_EVENT;
     let mut inst = fmu.instantiate("scenario", false)?;
     inst.setup(0.0, Some(stop))?;
+    inst.set_reals(&[fmu.vr("clunk.windowStart")?], &[event.start])?;
     for (name, v) in reals {
         inst.set_reals(&[fmu.vr(name)?], &[*v])?;
     }

@@ -37,8 +37,6 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     let before = tfd[after[0].saturating_sub(1)];
     let sign_changes = after.windows(2).filter(|w| tfd[w[0]].signum() != tfd[w[1]].signum()).count();
-    let adf = trace.real("accel.differential");
-    let (amax, amin) = after.iter().fold((f64::MIN, f64::MAX), |(a, b), &k| (a.max(adf[k]), b.min(adf[k])));
     let first_impact = after.iter().find(|&&k| trace.int("lash.finalDrive.impacts")[k] > 0).map(|&k| trace.time[k]);
 
     let csv = project_root().join(format!("target/fmu/{}.csv", ev.name()));
@@ -48,8 +46,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
         ev.name(), ev.initial_torque(), ev.final_torque(), shape.letter());
     println!("  torque.finalDrive before the event      {before:9.1} N.m");
     println!("  torque.finalDrive peak / minimum after   {peak:9.1} / {low:.1} N.m ({sign_changes} sign changes)");
-    println!("  accel.differential peak-to-peak          {:9.0} rad/s2", amax - amin);
     println!("  first final-drive impact                 {}", first_impact.map_or("none".into(), |t| format!("{:.3} s ({:.1} ms after the event start)", t, (t - LEAD_TIME) * 1e3)));
+    let q4 = ["0", "S(1)", "S(m)", "D(1)", "D(m)"].get(trace.last_int("clunk.Q4") as usize).copied().unwrap_or("?");
+    println!("  clunk metrics: Q1 {:.1} rpm, Q2 {:.0} rad/s2, Q3 {:.1} N.m, Q4 {q4} ({} final-drive impacts)",
+        trace.last_real("clunk.Q1"), trace.last_real("clunk.Q2"), trace.last_real("clunk.Q3"), trace.last_int("clunk.impacts"));
     println!("  impacts: inputSpline {}, gear3 {}, finalDrive {}, driveShaft {}",
         trace.last_int("lash.inputSpline.impacts"), trace.last_int("lash.gear3.impacts"),
         trace.last_int("lash.finalDrive.impacts"), trace.last_int("lash.driveShaft.impacts"));
