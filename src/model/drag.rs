@@ -41,8 +41,15 @@ impl TransaxleDrag {
     /// Drag torque on a body turning at `body_speed`, opposing its rotation.
     #[inline]
     pub fn torque(reference_drag: f64, factor: f64, body_speed: f64) -> f64 {
-        reference_drag * factor * (body_speed / STANDSTILL_SPEED).tanh()
+        reference_drag * factor * fade(body_speed / STANDSTILL_SPEED)
     }
+}
+
+/// `tanh(x)`, skipping the call where it rounds to ±1 in double precision
+/// (|x| > 19.1): the usual case of a turning shaft, on the hot path.
+#[inline]
+pub fn fade(x: f64) -> f64 {
+    if x.abs() > 19.1 { x.signum() } else { x.tanh() }
 }
 
 #[cfg(test)]
@@ -72,6 +79,13 @@ mod tests {
         assert!((d.temperature_factor(313.15) - 0.8f64.exp()).abs() < 1e-12);
         // double speed: 0.3 + 1.0 + 0.8
         assert!((d.speed_factor(2.0 * 261.8) - 2.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fade_is_tanh() {
+        for x in [-40.0, -19.2, -19.0, -1.0, 0.0, 0.3, 19.0, 19.2, 40.0] {
+            assert_eq!(fade(x), f64::tanh(x), "{x}");
+        }
     }
 
     #[test]

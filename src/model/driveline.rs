@@ -10,7 +10,7 @@ use super::clutch::{ClutchDamper, Stage};
 use super::drag::TransaxleDrag;
 use super::lash::{Contact, Lash};
 use super::params::{ContactModel, DampingModel, Params};
-use super::road_load::RoadLoad;
+use super::road_load::{Road, RoadLoad};
 use crate::linear;
 
 pub const N_BODIES: usize = 7;
@@ -98,6 +98,7 @@ pub struct Driveline {
     rfd: f64,
     rdf: f64,
     drag: TransaxleDrag,
+    /// Reference drags times the oil-temperature factor (constant between retunes).
     drag_reference: [f64; 3],
     road: RoadLoad,
     /// Constant modal damping matrix, row-major (zero for element damping).
@@ -149,6 +150,15 @@ impl Driveline {
                 }
             }
         }
+        let drag = TransaxleDrag {
+            reference_temperature: p.drag_reference_temperature,
+            temperature_coefficient: p.drag_temperature_coefficient,
+            reference_speed: p.drag_reference_speed,
+            a1: p.drag_a1,
+            a2: p.drag_a2,
+            a3: p.drag_a3,
+        };
+        let oil = drag.temperature_factor(p.oil_temperature);
         let ag = p.ratio_gear3();
         let agd = ag * p.ratio_final_drive();
         // Deflection of each element under 100 N·m engine torque, plus its lash:
@@ -180,16 +190,9 @@ impl Driveline {
             r3o: p.gear3_radius_output,
             rfd: p.final_drive_radius_pinion,
             rdf: p.final_drive_radius_wheel,
-            drag: TransaxleDrag {
-                reference_temperature: p.drag_reference_temperature,
-                temperature_coefficient: p.drag_temperature_coefficient,
-                reference_speed: p.drag_reference_speed,
-                a1: p.drag_a1,
-                a2: p.drag_a2,
-                a3: p.drag_a3,
-            },
-            drag_reference: [p.drag_input_shaft, p.drag_output_shaft, p.drag_differential],
-            road: RoadLoad {
+            drag,
+            drag_reference: [p.drag_input_shaft * oil, p.drag_output_shaft * oil, p.drag_differential * oil],
+            road: RoadLoad::new(&Road {
                 enabled: p.road_load_enabled,
                 mass: p.vehicle_mass,
                 tyre_radius: p.tyre_radius,
@@ -198,7 +201,7 @@ impl Driveline {
                 air_density: p.air_density,
                 grade: p.road_grade,
                 brake_torque: p.brake_torque,
-            },
+            }),
             damping,
             element_damping,
             model: p.contact_model,
@@ -282,7 +285,7 @@ impl Driveline {
             }
         }
 
-        let factor = self.drag.factor(self.params.oil_temperature, w[0]);
+        let factor = self.drag.speed_factor(w[0]);
         let drag = [
             TransaxleDrag::torque(self.drag_reference[0], factor, w[2]),
             TransaxleDrag::torque(self.drag_reference[1], factor, w[4]),
@@ -559,7 +562,7 @@ impl Driveline {
             y[SPEED + i] = engine_speed * n[i];
         }
         let w = &y[SPEED..];
-        let factor = self.drag.factor(self.params.oil_temperature, w[0]);
+        let factor = self.drag.speed_factor(w[0]);
         let drag = [
             TransaxleDrag::torque(self.drag_reference[0], factor, w[2]),
             TransaxleDrag::torque(self.drag_reference[1], factor, w[4]),
