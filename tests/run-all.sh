@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The project's one test command: system packages, the FMU, the Rust tests,
+# then the FMU under fmpy, libcosim and ecos. Stops at the first failing stage.
+# Works on a fresh Debian machine as root; reruns skip what is already there.
+set -euo pipefail
+
+REPO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$REPO_ROOT"
+
+VENV="$REPO_ROOT/.venv"
+REQUIREMENTS="tests/python/requirements.txt"
+# libtbb12: libcosimpy's and ecospy's native libraries link it.
+# libclang: bindgen in the fmi-sys dev-dependency loads it at build time.
+APT_PACKAGES=(libtbb12 libclang1-14 libclang-common-14-dev)
+
+RUN_STARTED=$SECONDS
+STAGE_LOG=()
+CURRENT_STAGE=""
+STAGE_STARTED=0
+
+stage() {
+    finish_stage
+    CURRENT_STAGE="$1"
+    STAGE_STARTED=$SECONDS
+    printf '\n==== %s ====\n' "$CURRENT_STAGE"
+}
+
+finish_stage() {
+    if [[ -n "$CURRENT_STAGE" ]]; then
+        STAGE_LOG+=("ok      $(printf '%4ds' $((SECONDS - STAGE_STARTED)))  $CURRENT_STAGE")
+        CURRENT_STAGE=""
+    fi
+}
+
+summary() {
+    local status=$?
+    if [[ -n "$CURRENT_STAGE" ]]; then
+        STAGE_LOG+=("FAILED  $(printf '%4ds' $((SECONDS - STAGE_STARTED)))  $CURRENT_STAGE (exit $status)")
+    fi
+    printf '\n==== summary ====\n'
+    printf '%s\n' "${STAGE_LOG[@]}"
+    printf 'total   %4ds\n' $((SECONDS - RUN_STARTED))
+    if [[ $status -eq 0 ]]; then
+        echo "all stages passed"
+    else
+        echo "run-all FAILED"
+    fi
+}
+trap summary EXIT
+
+stage "system packages"
+# A Debian python3 without ensurepip cannot create the venv.
+if ! command -v python3 >/dev/null; then
+    APT_PACKAGES+=(python3 python3-venv)
+elif ! python3 -c 'import ensurepip' 2>/dev/null; then
+    APT_PACKAGES+=(python3-venv)
+fi
+missing=()
+for package in "${APT_PACKAGES[@]}"; do
+    dpkg -s "$package" >/dev/null 2>&1 || missing+=("$package")
+done
+if [[ ${#missing[@]} -eq 0 ]]; then
+    echo "already installed: ${APT_PACKAGES[*]}"
+else
+    echo "missing: ${missing[*]}"
+    if [[ $(id -u) -ne 0 ]]; then
+        echo "install them as root: apt-get install ${missing[*]}" >&2
+        exit 1
+    fi
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update
+    apt-get install -y --no-install-recommends "${APT_PACKAGES[@]}"
+fi
+
+stage "build the FMU (cargo xtask fmu)"
+cargo xtask fmu
+
+stage "Rust tests (cargo test --workspace --release)"
+cargo test --workspace --release
+
+stage "Python environment ($VENV)"
+# Rebuilt when the pinned requirements change or the venv's Python is gone.
+wanted="$(sha256sum "$REQUIREMENTS" | cut -d' ' -f1) $(python3 --version 2>&1)"
+stamp="$VENV/.requirements-installed"
+if [[ -x "$VENV/bin/python" ]] && "$VENV/bin/python" -c '' 2>/dev/null && [[ "$(cat "$stamp" 2>/dev/null)" == "$wanted" ]]; then
+    echo "up to date: $REQUIREMENTS"
+else
+    rm -rf "$VENV"
+    python3 -m venv "$VENV"
+    "$VENV/bin/python" -m pip install --disable-pip-version-check --quiet --requirement "$REQUIREMENTS"
+    echo "$wanted" >"$stamp"
+fi
+"$VENV/bin/python" -m pip freeze --disable-pip-version-check | grep -Ei '^(fmpy|libcosimpy|ecospy|numpy|pytest)=='
+
+stage "FMU tests (pytest tests/python)"
+# Cache beside the tests, where .gitignore expects it.
+"$VENV/bin/python" -m pytest tests/python -v -ra -o cache_dir=tests/python/.pytest_cache
+
+finish_stage
