@@ -2,6 +2,7 @@
 //! dense output, PI step-size control and located switching events.
 
 pub mod dopri5;
+pub mod rk4;
 pub mod roots;
 
 pub use dopri5::{Dopri5, SolverError, Stats};

@@ -39,7 +39,6 @@ unsafe extern "C" fn print_log(
 
 pub struct Variable {
     pub vr: u32,
-    pub var_type: String,
 }
 
 pub struct Fmu {
@@ -94,8 +93,7 @@ impl Fmu {
         for sv in root.descendants().filter(|n| n.has_tag_name("ScalarVariable")) {
             let name = sv.attribute("name").unwrap_or_default().to_string();
             let vr = sv.attribute("valueReference").and_then(|v| v.parse().ok()).ok_or(format!("{name}: no valueReference"))?;
-            let var_type = sv.children().find(|n| n.is_element()).map(|n| n.tag_name().name().to_string()).unwrap_or_default();
-            variables.insert(name, Variable { vr, var_type });
+            variables.insert(name, Variable { vr });
         }
         let so = dir.join("binaries/linux64").join(format!("{id}.so"));
         let binary_size = std::fs::metadata(&so).map_err(|e| e.to_string())?.len();

@@ -3,7 +3,9 @@
 //! - `fmu`        build in release and package `target/fmu/DrivelineClunk.fmu`
 //! - `tipin`      the main job: build the FMU, simulate the paper's tip-in B through the FMI ABI
 //! - `calibrate`  fit the default inertias and stiffnesses to the paper's Table 1
+//! - `bench`      time the FMU through its C ABI against baselines
 
+mod bench;
 mod calibrate;
 mod fmu;
 mod importer;
@@ -22,6 +24,7 @@ fn main() -> ExitCode {
         "fmu" => fmu::run(rest),
         "tipin" => tipin::run(rest),
         "calibrate" => calibrate::run(rest),
+        "bench" => bench::run(rest),
         "help" | "-h" | "--help" => {
             println!("{}", HELP);
             Ok(())
@@ -42,4 +45,5 @@ const HELP: &str = "usage: cargo xtask <task>
 tasks:
   fmu         build in release and package target/fmu/DrivelineClunk.fmu
   tipin       build the FMU and simulate the paper's tip-in (torque B) through the FMI ABI
-  calibrate   fit the default inertias and stiffnesses to the paper's Table 1";
+  calibrate   fit the default inertias and stiffnesses to the paper's Table 1
+  bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json";
