@@ -204,9 +204,16 @@ impl Simulation {
     }
 
     /// New input values (and rates) from now on. A change invalidates the
-    /// integrator's last derivative; an identical call costs nothing.
+    /// integrator's last derivative; constant inputs set again cost nothing.
     pub fn set_inputs(&mut self, inputs: Inputs) {
-        if inputs != self.plant.inputs {
+        let old = &self.plant.inputs;
+        let constant_and_unchanged = inputs.engine_torque_rate == 0.0
+            && inputs.road_drag_rate == 0.0
+            && old.engine_torque_rate == 0.0
+            && old.road_drag_rate == 0.0
+            && inputs.engine_torque == old.engine_torque
+            && inputs.road_drag == old.road_drag;
+        if !constant_and_unchanged && inputs != *old {
             self.plant.inputs = inputs;
             self.solver.invalidate_derivative();
             if self.plant.driveline.contact_model() == ContactModel::Exact {

@@ -99,6 +99,8 @@ pub struct Instance {
     pub sim: Option<Simulation>,
     pub last_successful_time: f64,
     observation: Option<Observation>,
+    /// Inputs set since the simulation last saw them.
+    inputs_pending: bool,
     /// Modal frequencies cached for the current parameters.
     modal_cache: Option<[f64; 6]>,
 }
@@ -127,6 +129,7 @@ impl Instance {
             sim: None,
             last_successful_time: 0.0,
             observation: None,
+            inputs_pending: false,
             modal_cache: None,
         }
     }
@@ -142,12 +145,16 @@ impl Instance {
         self.sim = None;
         self.last_successful_time = 0.0;
         self.observation = None;
+        self.inputs_pending = false;
         self.modal_cache = None;
     }
 
+    /// After a state restore: nothing cached is valid, and the inputs are
+    /// handed to the restored simulation again before it is used.
     pub fn invalidate_caches(&mut self) {
         self.observation = None;
         self.modal_cache = None;
+        self.inputs_pending = true;
     }
 
     // --- logging -------------------------------------------------------------
@@ -309,10 +316,10 @@ impl Instance {
                 return Err(format!("fmi2DoStep: step to {t_end} s passes the stopTime {stop} s set in fmi2SetupExperiment"));
             }
         }
-        let inputs = self.model_inputs(now);
+        self.inputs_pending = true;
+        self.apply_inputs();
         self.observation = None;
         let sim = self.sim.as_mut().expect("checked above");
-        sim.set_inputs(inputs);
         let result = sim.advance_to(t_end);
         let reached = sim.time();
         self.last_successful_time = reached;
@@ -340,6 +347,7 @@ impl Instance {
         if self.state == State::InitializationMode {
             self.ensure_simulation()?;
         }
+        self.apply_inputs();
         let sim = self.sim.as_ref().ok_or("outputs are available only after initialisation")?;
         let o = sim.observe();
         self.observation = Some(o);
@@ -534,14 +542,23 @@ impl Instance {
         Ok(fmi2OK)
     }
 
-    /// Inputs changed between steps: hand them to a running simulation now so
-    /// outputs read before the next step reflect them.
+    /// Inputs changed between steps. They reach a running simulation at the next
+    /// output read or step (`apply_inputs`), so a SetReal + SetRealInputDerivatives
+    /// pair costs the integrator one restart, not two.
     fn refresh_inputs(&mut self) {
         self.observation = None;
         if matches!(self.state, State::Instantiated | State::InitializationMode) {
             self.sim = None;
             return;
         }
+        self.inputs_pending = true;
+    }
+
+    fn apply_inputs(&mut self) {
+        if !self.inputs_pending {
+            return;
+        }
+        self.inputs_pending = false;
         if let Some(t) = self.sim.as_ref().map(|s| s.time()) {
             let inputs = self.model_inputs(t);
             self.sim.as_mut().expect("checked above").set_inputs(inputs);

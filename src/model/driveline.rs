@@ -83,6 +83,8 @@ pub struct Loads {
     pub road: f64,
     /// Body accelerations [rad/s²].
     pub accel: [f64; N_BODIES],
+    /// Rates of the six deflections (rad/s or m/s).
+    pub rates: [f64; 6],
 }
 
 #[derive(Clone, Debug)]
@@ -254,6 +256,7 @@ impl Driveline {
     }
 
     /// All loads and accelerations at `(t, y)` in `modes`.
+    #[inline(always)]
     pub fn evaluate(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs) -> Loads {
         let w = &y[SPEED..];
         let rates = self.deflection_rates(w);
@@ -331,7 +334,7 @@ impl Driveline {
         for i in 0..N_BODIES {
             accel[i] = tau[i] * self.inv_inertia[i];
         }
-        Loads { engine_torque, clutch_elastic, clutch_friction: friction, element, drag, road, accel }
+        Loads { engine_torque, clutch_elastic, clutch_friction: friction, element, drag, road, accel, rates }
     }
 
     /// Friction torque that keeps engine and hub at equal acceleration, given the
@@ -351,8 +354,7 @@ impl Driveline {
     #[inline]
     pub fn derivatives(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs, dy: &mut [f64; N_STATES]) {
         let loads = self.evaluate(t, y, modes, inputs);
-        let rates = self.deflection_rates(&y[SPEED..]);
-        dy[..6].copy_from_slice(&rates);
+        dy[..6].copy_from_slice(&loads.rates);
         dy[SPEED..].copy_from_slice(&loads.accel);
     }
 

@@ -135,17 +135,18 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
-    fn scale<S: HybridSystem<N>>(&self, sys: &S, i: usize, a: f64, b: f64) -> f64 {
-        self.rtol * (sys.error_scale(i) + sys.relative_weight(i) * a.abs().max(b.abs()))
+    /// Absolute and relative parts of each component's tolerance.
+    fn tolerances<S: HybridSystem<N>>(&self, sys: &S) -> ([f64; N], [f64; N]) {
+        (std::array::from_fn(|i| self.rtol * sys.error_scale(i)), std::array::from_fn(|i| self.rtol * sys.relative_weight(i)))
     }
 
     /// Initial step after Hairer's `hinit`, simplified: the step at which an
     /// Euler step changes the state by about its tolerance, bounded.
-    fn initial_step<S: HybridSystem<N>>(&self, sys: &S, span: f64) -> f64 {
+    fn initial_step(&self, atol: &[f64; N], rtol: &[f64; N], span: f64) -> f64 {
         let mut d0 = 0.0;
         let mut d1 = 0.0;
         for i in 0..N {
-            let sc = self.scale(sys, i, self.y[i], self.y[i]);
+            let sc = atol[i] + rtol[i] * self.y[i].abs();
             d0 += (self.y[i] / sc).powi(2);
             d1 += (self.k1[i] / sc).powi(2);
         }
@@ -170,6 +171,7 @@ impl<const N: usize> Dopri5<N> {
         if n_events > 0 {
             sys.expected_signs(self.t, &self.y, &mut signs);
         }
+        let (atol, rtol) = self.tolerances(sys);
         let mut events_here = 0u32;
         let mut last_rejected = false;
 
@@ -189,7 +191,7 @@ impl<const N: usize> Dopri5<N> {
                 break;
             }
             if self.h <= 0.0 {
-                self.h = self.initial_step(sys, remaining);
+                self.h = self.initial_step(&atol, &rtol, remaining);
             }
             let h_natural = self.h.min(self.h_max);
             let clipped = h_natural >= remaining;
@@ -225,7 +227,7 @@ impl<const N: usize> Dopri5<N> {
             let mut err = 0.0;
             for i in 0..N {
                 let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sc = self.scale(sys, i, y[i], y1[i]);
+                let sc = atol[i] + rtol[i] * y[i].abs().max(y1[i].abs());
                 err += (e / sc) * (e / sc);
             }
             let err = (err / N as f64).sqrt();
