@@ -2,11 +2,13 @@
 //! instance pointer against the live set, check the call is allowed in the
 //! current state, check array pointers, then hand over to `Instance`.
 //! Errors are logged through the importer's logger and returned as `fmi2Error`;
-//! nothing is changed by a rejected call.
+//! nothing is changed by a rejected call. An FMU state belongs to the instance
+//! that made it: other instances reject it, and fmi2FreeInstance frees the
+//! states its instance still holds.
 
 #![allow(non_snake_case)]
 
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
 use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
@@ -16,22 +18,35 @@ use super::model_description::GUID;
 use super::state::{SNAPSHOT_MAGIC, Snapshot};
 use super::types::*;
 
-/// Addresses of live instances and FMU states. Lets every call reject a
-/// dangling, foreign or already-freed handle instead of dereferencing it.
-/// It holds only addresses, never model data.
-static LIVE_HANDLES: Mutex<BTreeSet<usize>> = Mutex::new(BTreeSet::new());
+/// What a live address is: an instance, or an FMU state of the instance that
+/// created it (by fmi2GetFMUstate or fmi2DeSerializeFMUstate).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Handle {
+    Instance,
+    State { owner: usize },
+}
 
-fn handles() -> std::sync::MutexGuard<'static, BTreeSet<usize>> {
+/// Addresses of live instances and FMU states and what each one is. Lets every
+/// call reject a dangling, foreign or already-freed handle, or a handle of the
+/// wrong kind, instead of dereferencing it. It holds only addresses, never
+/// model data.
+static LIVE_HANDLES: Mutex<BTreeMap<usize, Handle>> = Mutex::new(BTreeMap::new());
+
+fn handles() -> std::sync::MutexGuard<'static, BTreeMap<usize, Handle>> {
     LIVE_HANDLES.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn is_live(p: *const std::ffi::c_void) -> bool {
-    !p.is_null() && handles().contains(&(p as usize))
+fn is_live_instance(c: fmi2Component) -> bool {
+    !c.is_null() && handles().get(&(c as usize)) == Some(&Handle::Instance)
+}
+
+fn is_state_of(s: fmi2FMUstate, c: fmi2Component) -> bool {
+    !s.is_null() && handles().get(&(s as usize)) == Some(&Handle::State { owner: c as usize })
 }
 
 /// Runs `f` on a live instance in an allowed state; logs and maps errors and panics.
 fn call(c: fmi2Component, function: &str, mask: u8, f: impl FnOnce(&mut Instance) -> CallResult) -> fmi2Status {
-    if !is_live(c) {
+    if !is_live_instance(c) {
         return fmi2Error;
     }
     // SAFETY: `c` is a live instance created by fmi2Instantiate (checked above).
@@ -49,6 +64,8 @@ fn call(c: fmi2Component, function: &str, mask: u8, f: impl FnOnce(&mut Instance
     match outcome {
         Ok(Ok(status)) => status,
         Ok(Err(message)) => {
+            // Every error names the function that reports it.
+            let message = if message.starts_with(function) { message } else { format!("{function}: {message}") };
             inst.log(fmi2Error, &message);
             fmi2Error
         }
@@ -161,7 +178,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         }
         inst.log(fmi2OK, &format!("instantiated {name}"));
         let ptr = Box::into_raw(Box::new(inst));
-        handles().insert(ptr as usize);
+        handles().insert(ptr as usize, Handle::Instance);
         ptr as fmi2Component
     })
     .unwrap_or(std::ptr::null_mut())
@@ -170,10 +187,25 @@ pub unsafe extern "C" fn fmi2Instantiate(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     let _ = catch_unwind(|| {
-        if !handles().remove(&(c as usize)) {
-            return;
+        // The instance and the FMU states it still owns leave the live set together.
+        let owned_states: Vec<usize> = {
+            let mut live = handles();
+            if live.get(&(c as usize)) != Some(&Handle::Instance) {
+                return;
+            }
+            live.remove(&(c as usize));
+            let owned: Vec<usize> =
+                live.iter().filter(|&(_, h)| *h == Handle::State { owner: c as usize }).map(|(&a, _)| a).collect();
+            owned.iter().for_each(|a| {
+                live.remove(a);
+            });
+            owned
+        };
+        for s in owned_states {
+            // SAFETY: was a live state (just removed from the live set), created by Box::into_raw of a Snapshot.
+            unsafe { Box::from_raw(s as *mut Snapshot) }.magic = 0;
         }
-        // SAFETY: was live (just removed from the live set), created by Box::into_raw.
+        // SAFETY: was a live instance (just removed from the live set), created by Box::into_raw.
         let mut inst = unsafe { Box::from_raw(c as *mut Instance) };
         inst.log_call("fmi2FreeInstance");
         inst.magic = 0;
@@ -303,9 +335,10 @@ pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueRef
 
 // --- FMU state ----------------------------------------------------------------------------
 
-fn live_snapshot<'a>(s: fmi2FMUstate) -> Result<&'a Snapshot, String> {
-    if !is_live(s) {
-        return Err("FMU state pointer is null, freed or not from this FMU".into());
+/// A live FMU state of instance `c`.
+fn live_snapshot<'a>(c: fmi2Component, s: fmi2FMUstate) -> Result<&'a Snapshot, String> {
+    if !is_state_of(s, c) {
+        return Err("FMU state pointer is null, freed, or not an FMU state of this instance".into());
     }
     // SAFETY: live handle created by Box::into_raw of a Snapshot.
     let snap = unsafe { &*(s as *const Snapshot) };
@@ -315,9 +348,9 @@ fn live_snapshot<'a>(s: fmi2FMUstate) -> Result<&'a Snapshot, String> {
     Ok(snap)
 }
 
-fn register_snapshot(snap: Snapshot) -> fmi2FMUstate {
+fn register_snapshot(c: fmi2Component, snap: Snapshot) -> fmi2FMUstate {
     let ptr = Box::into_raw(Box::new(snap));
-    handles().insert(ptr as usize);
+    handles().insert(ptr as usize, Handle::State { owner: c as usize });
     ptr as fmi2FMUstate
 }
 
@@ -329,14 +362,14 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FM
         }
         // SAFETY: non-null out-pointer from the importer.
         let existing = unsafe { *FMUstate };
-        if !existing.is_null() && is_live(existing) {
-            // Overwrite a state the importer hands back for reuse.
+        if live_snapshot(c, existing).is_ok() {
+            // Overwrite a state of this instance that the importer hands back for reuse.
             let snap = Snapshot::take(i);
             // SAFETY: live snapshot handle.
             unsafe { *(existing as *mut Snapshot) = snap };
             return Ok(fmi2OK);
         }
-        let ptr = register_snapshot(Snapshot::take(i));
+        let ptr = register_snapshot(c, Snapshot::take(i));
         unsafe { *FMUstate = ptr };
         Ok(fmi2OK)
     })
@@ -345,7 +378,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FM
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
     call(c, "fmi2SetFMUstate", allowed::SET_STATE, |i| {
-        let snap = live_snapshot(FMUstate).map_err(|e| format!("fmi2SetFMUstate: {e}"))?;
+        let snap = live_snapshot(c, FMUstate).map_err(|e| format!("fmi2SetFMUstate: {e}"))?;
         snap.restore_into(i);
         Ok(fmi2OK)
     })
@@ -362,7 +395,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2F
         if s.is_null() {
             return Ok(fmi2OK); // nothing to free, as the spec allows
         }
-        live_snapshot(s).map_err(|e| format!("fmi2FreeFMUstate: {e}"))?;
+        live_snapshot(c, s).map_err(|e| format!("fmi2FreeFMUstate: {e}"))?;
         handles().remove(&(s as usize));
         // SAFETY: was live, created by Box::into_raw of a Snapshot.
         let mut snap = unsafe { Box::from_raw(s as *mut Snapshot) };
@@ -375,7 +408,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2F
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMUstate, size: *mut usize) -> fmi2Status {
     call(c, "fmi2SerializedFMUstateSize", allowed::SET_STATE, |_| {
-        let snap = live_snapshot(FMUstate).map_err(|e| format!("fmi2SerializedFMUstateSize: {e}"))?;
+        let snap = live_snapshot(c, FMUstate).map_err(|e| format!("fmi2SerializedFMUstateSize: {e}"))?;
         if size.is_null() {
             return Err("fmi2SerializedFMUstateSize: size is a null pointer".into());
         }
@@ -387,7 +420,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize) -> fmi2Status {
     call(c, "fmi2SerializeFMUstate", allowed::SET_STATE, |_| {
-        let snap = live_snapshot(FMUstate).map_err(|e| format!("fmi2SerializeFMUstate: {e}"))?;
+        let snap = live_snapshot(c, FMUstate).map_err(|e| format!("fmi2SerializeFMUstate: {e}"))?;
         let bytes = snap.to_bytes();
         if size != bytes.len() {
             return Err(format!("fmi2SerializeFMUstate: buffer of {size} bytes, the state needs {}", bytes.len()));
@@ -412,10 +445,10 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         let bytes = unsafe { slice(serializedState as *const u8, size, "fmi2DeSerializeFMUstate: serializedState") }?;
         let snap = Snapshot::from_bytes(bytes).map_err(|e| format!("fmi2DeSerializeFMUstate: {e}"))?;
         let existing = unsafe { *FMUstate };
-        if !existing.is_null() && is_live(existing) && live_snapshot(existing).is_ok() {
+        if live_snapshot(c, existing).is_ok() {
             unsafe { *(existing as *mut Snapshot) = snap };
         } else {
-            unsafe { *FMUstate = register_snapshot(snap) };
+            unsafe { *FMUstate = register_snapshot(c, snap) };
         }
         Ok(fmi2OK)
     })

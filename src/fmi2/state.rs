@@ -157,6 +157,13 @@ impl Snapshot {
         let stop_time = r.opt_f64()?;
         let inputs = [r.f64()?, r.f64()?];
         let input_rates = [r.f64()?, r.f64()?];
+        let times_ok = start_time.is_finite()
+            && last_successful_time.is_finite()
+            && stop_time.is_none_or(|stop| stop.is_finite() && stop >= start_time);
+        if !times_ok {
+            return Err("serialized state: non-finite or inconsistent start, stop or last successful time".into());
+        }
+        check_inputs(&inputs, &input_rates)?;
         let mut params = Params::default();
         for v in VARIABLES {
             match v.access {
@@ -225,9 +232,14 @@ impl Snapshot {
                 for c in &mut last_contacts {
                     *c = Contact::from_i32(r.u8()? as i8 as i32).ok_or("serialized state: bad contact state")?;
                 }
-                let all_finite = [t, h, err_old].iter().chain(&y).all(|x| x.is_finite());
+                let i = &inputs;
+                let all_finite = [t, h, err_old, i.engine_torque, i.engine_torque_rate, i.road_drag, i.road_drag_rate, i.reference_time]
+                    .iter()
+                    .chain(&y)
+                    .chain(k1.iter().flatten())
+                    .all(|x| x.is_finite());
                 if !all_finite {
-                    return Err("serialized state: non-finite time or state".into());
+                    return Err("serialized state: non-finite time, input or state".into());
                 }
                 Some(SimulationState { t, y, k1, h, err_old, stats, modes: Modes { lash, stage, friction }, inputs, impacts, metrics, last_contacts })
             }
@@ -238,6 +250,21 @@ impl Snapshot {
         }
         Ok(Snapshot { magic: SNAPSHOT_MAGIC, state, params, inputs, input_rates, start_time, stop_time, last_successful_time, sim })
     }
+}
+
+/// The inputs as fmi2SetReal would have taken them: finite and in their declared
+/// ranges; their rates finite.
+fn check_inputs(inputs: &[f64; 2], rates: &[f64; 2]) -> Result<(), String> {
+    for v in VARIABLES {
+        if let Access::Input { slot, .. } = v.access {
+            let x = inputs[slot as usize];
+            let in_range = x.is_finite() && v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m);
+            if !in_range || !rates[slot as usize].is_finite() {
+                return Err(format!("serialized state: input {} = {x} (rate {}) is not one fmi2SetReal accepts", v.name, rates[slot as usize]));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn fnv1a(bytes: &[u8]) -> u64 {
