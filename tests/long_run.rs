@@ -88,3 +88,66 @@ fn a_minute_of_tip_in_tip_out_cycles() {
     let (early, late) = (median(&cycle_times[1..6]), median(&cycle_times[CYCLES - 5..]));
     assert!(late < 1.5 * early, "cycle time grew from {early} s to {late} s");
 }
+
+/// The same minute through the exported C functions, as a master drives it:
+/// 60,000 communication steps of 1 ms with the torque ramped by input derivatives.
+#[test]
+fn a_minute_of_cycles_through_the_c_abi() {
+    use driveline_clunk::fmi2::exports::*;
+    use driveline_clunk::fmi2::model_description::GUID;
+    use driveline_clunk::fmi2::types::*;
+    use driveline_clunk::fmi2::variables::{VARIABLES, VarType};
+
+    let vr = |name: &str| VARIABLES.iter().find(|v| v.name == name).expect(name).vr;
+    let callbacks = fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let guid = std::ffi::CString::new(GUID).unwrap();
+    let outputs: Vec<u32> = VARIABLES
+        .iter()
+        .filter(|v| v.var_type() == VarType::Real && v.causality == driveline_clunk::fmi2::variables::Causality::Output)
+        .map(|v| v.vr)
+        .collect();
+    let mut values = vec![0.0; outputs.len()];
+    unsafe {
+        let c = fmi2Instantiate(c"long".as_ptr(), fmi2CoSimulation, guid.as_ptr(), c"".as_ptr(), &callbacks, 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        let torque = [vr("engineTorque")];
+        let dt = 1e-3;
+        let steps_per_cycle = (CYCLE / dt).round() as usize;
+        let mut cycle_times = Vec::new();
+        for cyc in 0..CYCLES {
+            let start = Instant::now();
+            for k in 0..steps_per_cycle {
+                let t = (cyc * steps_per_cycle + k) as f64 * dt;
+                let (u, du) = engine_torque(t);
+                assert_eq!(fmi2SetReal(c, torque.as_ptr(), 1, &u), fmi2OK);
+                assert_eq!(fmi2SetRealInputDerivatives(c, torque.as_ptr(), 1, &1, &du), fmi2OK);
+                assert_eq!(fmi2DoStep(c, t, dt, 1), fmi2OK, "step at {t} s");
+            }
+            cycle_times.push(start.elapsed().as_secs_f64());
+            assert_eq!(fmi2GetReal(c, outputs.as_ptr(), outputs.len(), values.as_mut_ptr()), fmi2OK);
+            assert!(values.iter().all(|v| v.is_finite()), "cycle {cyc}: a non-finite output");
+        }
+        let mut impacts = 0;
+        assert_eq!(fmi2GetInteger(c, [vr("lash.finalDrive.impacts")].as_ptr(), 1, &mut impacts), fmi2OK);
+        assert!(impacts >= 2 * CYCLES as i32);
+        let mut time = 0.0;
+        assert_eq!(fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut time), fmi2OK);
+        assert!((time - CYCLE * CYCLES as f64).abs() < 1e-9);
+        assert_eq!(fmi2Terminate(c), fmi2OK);
+        fmi2FreeInstance(c);
+        cycle_times.sort_by(f64::total_cmp);
+        let median = cycle_times[CYCLES / 2];
+        // A step's cost must not grow with the run: no cycle slower than 3x the
+        // median (a generous allowance for a busy machine).
+        assert!(cycle_times[CYCLES - 1] < 3.0 * median, "{cycle_times:?}");
+    }
+}

@@ -11,7 +11,8 @@ VENV="$REPO_ROOT/.venv"
 REQUIREMENTS="tests/python/requirements.txt"
 # libtbb12: libcosimpy's and ecospy's native libraries link it.
 # libclang: bindgen in the fmi-sys dev-dependency loads it at build time.
-APT_PACKAGES=(libtbb12 libclang1-14 libclang-common-14-dev)
+# valgrind: the memory check of instantiate/free, FMU-state and serialisation cycles.
+APT_PACKAGES=(libtbb12 libclang1-14 libclang-common-14-dev valgrind)
 
 RUN_STARTED=$SECONDS
 STAGE_LOG=()
@@ -77,6 +78,19 @@ cargo xtask fmu
 
 stage "Rust tests (cargo test --workspace --release)"
 cargo test --workspace --release
+
+stage "memory check (valgrind memcheck on the C-ABI tests)"
+# Instantiate/free cycles, FMU states got, set, freed, serialised and
+# deserialised, misuse of every entry point: no invalid access, nothing lost.
+# The 100,000-sequence fuzz test is left to the native run above.
+for test_name in fmi_state fmi_abi_misuse; do
+    binary=$(cargo test --release --test "$test_name" --no-run --message-format=json 2>/dev/null \
+        | grep -o '"executable":"[^"]*"' | tail -n 1 | cut -d'"' -f4)
+    echo "$test_name: $binary"
+    valgrind --quiet --error-exitcode=1 --leak-check=full \
+        --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect \
+        "$binary" --test-threads=1 --skip random_call_sequences --skip parallel_threads
+done
 
 stage "Python environment ($VENV)"
 # Rebuilt when the pinned requirements change or the venv's Python is gone.

@@ -1,8 +1,8 @@
 //! Bracketed root location for switching functions (Illinois variant of regula falsi).
 
 /// Finds `t` in `[a, b]` with `g(t) = 0`, given `ga = g(a)` and `gb = g(b)` of
-/// opposite signs. Returns the right end of the final bracket, i.e. a point on
-/// the far side of the crossing (or on it), so that the switch has happened.
+/// opposite signs (`gb` non-zero). Returns the right end of the final bracket,
+/// a point strictly on the far side of the crossing, so the switch has happened.
 pub fn illinois(mut a: f64, mut ga: f64, mut b: f64, mut gb: f64, t_tol: f64, mut g: impl FnMut(f64) -> f64) -> f64 {
     debug_assert!(ga * gb <= 0.0);
     let mut side = 0i8;
@@ -15,10 +15,10 @@ pub fn illinois(mut a: f64, mut ga: f64, mut b: f64, mut gb: f64, t_tol: f64, mu
             t = 0.5 * (a + b);
         }
         let gt = g(t);
-        if gt == 0.0 {
-            return t;
-        }
-        if gt.signum() == gb.signum() {
+        // A zero counts as not yet crossed: when a step starts on the switching
+        // surface (right after an event there), the crossing sought is the
+        // next one, not the start.
+        if gt != 0.0 && gt.signum() == gb.signum() {
             b = t;
             gb = gt;
             if side == 1 {
@@ -50,8 +50,10 @@ mod tests {
     }
 
     #[test]
-    fn handles_a_root_at_the_end() {
-        let f = |t: f64| t - 1.0;
-        assert_eq!(illinois(0.0, -1.0, 1.0, 0.0, 1e-14, f), 1.0);
+    fn a_touch_at_the_start_is_not_the_crossing() {
+        // g is zero at the start, dips below and crosses upward at t = 0.5.
+        let f = |t: f64| t * (t - 0.5);
+        let r = illinois(0.0, -f64::MIN_POSITIVE, 1.0, f(1.0), 1e-14, f);
+        assert!((r - 0.5).abs() < 1e-13 && f(r) > 0.0, "{r}");
     }
 }
