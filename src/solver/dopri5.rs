@@ -172,6 +172,7 @@ impl<const N: usize> Dopri5<N> {
             sys.expected_signs(self.t, &self.y, &mut signs);
         }
         let (atol, rtol) = self.tolerances(sys);
+        let mut ln_err_old = self.err_old.ln();
         let mut events_here = 0u32;
         let mut last_rejected = false;
 
@@ -224,13 +225,13 @@ impl<const N: usize> Dopri5<N> {
             sys.rhs(t + h, &y1, &mut k7);
             self.stats.rhs_evaluations += 6;
 
-            let mut err = 0.0;
-            for i in 0..N {
+            // Scaled components first, then the sum: the divisions run in
+            // parallel instead of queueing behind one accumulator.
+            let scaled: [f64; N] = std::array::from_fn(|i| {
                 let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sc = atol[i] + rtol[i] * y[i].abs().max(y1[i].abs());
-                err += (e / sc) * (e / sc);
-            }
-            let err = (err / N as f64).sqrt();
+                e / (atol[i] + rtol[i] * y[i].abs().max(y1[i].abs()))
+            });
+            let err = (scaled.iter().map(|x| x * x).sum::<f64>() / N as f64).sqrt();
 
             if !err.is_finite() || err > 1.0 {
                 // Reject: shrink (a non-finite trial is treated as a huge error).
@@ -245,14 +246,16 @@ impl<const N: usize> Dopri5<N> {
             }
 
             // Accept. PI controller proposal for the next step.
-            let err_c = err.max(1e-10);
-            let mut fac = SAFETY * err_c.powf(-0.2 + 0.75 * BETA) * self.err_old.powf(BETA);
+            // fac = SAFETY err^(-0.2 + 0.75 beta) err_old^beta, by one log and one exp.
+            let ln_err = err.max(1e-10).ln();
+            let mut fac = SAFETY * ((-0.2 + 0.75 * BETA) * ln_err + BETA * ln_err_old).exp();
             fac = fac.clamp(FAC_MIN, FAC_MAX);
             if last_rejected {
                 fac = fac.min(1.0);
             }
             let h_next = h * fac;
             self.err_old = err.max(1e-4);
+            ln_err_old = if err >= 1e-4 { ln_err } else { self.err_old.ln() };
             last_rejected = false;
             self.stats.accepted_steps += 1;
 
