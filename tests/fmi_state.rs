@@ -8,43 +8,16 @@
 
 #![allow(non_snake_case, non_upper_case_globals)]
 
-use std::ffi::{CStr, CString, c_char, c_void};
+use std::ffi::CString;
 use std::ptr::null_mut;
-use std::sync::Mutex;
 
 use driveline_clunk::fmi2::exports::*;
 use driveline_clunk::fmi2::model_description::GUID;
 use driveline_clunk::fmi2::types::*;
 use driveline_clunk::fmi2::variables::{Causality, VARIABLES, VarType};
 
-// --- a recording logger, as in the misuse tests --------------------------------------
-
-type Log = Mutex<Vec<(fmi2Status, String)>>;
-
-fn text(p: *const c_char) -> String {
-    if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
-}
-
-/// The standard's logger type, variadic tail included.
-type VariadicLogger = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
-
-/// Non-variadic stand-in for the variadic FMI logger: the FMU always passes its
-/// text as `"%s", text`, and on x86-64 and AArch64 Linux the variadic
-/// arguments travel in the registers a plain call uses.
-unsafe extern "C" fn record_log(
-    env: fmi2ComponentEnvironment,
-    _instance: fmi2String,
-    status: fmi2Status,
-    _category: fmi2String,
-    message: fmi2String,
-    arg: *const c_char,
-) {
-    // SAFETY: every instance here is created with a live `Log` as its environment.
-    let log = unsafe { &*(env as *const Log) };
-    let format = text(message);
-    let message = if format == "%s" { text(arg) } else { format };
-    log.lock().unwrap_or_else(|e| e.into_inner()).push((status, message));
-}
+mod common;
+use common::{Log, callbacks};
 
 // --- one instance --------------------------------------------------------------------
 
@@ -109,15 +82,7 @@ const TIP_IN_RAMP: f64 = 10e-3;
 impl Fmu {
     fn new(name: &str) -> Fmu {
         let log = Box::new(Log::default());
-        // SAFETY: see `record_log`; the pointer types differ only in the variadic tail.
-        let logger: fmi2CallbackLogger = Some(unsafe { std::mem::transmute::<*const c_void, VariadicLogger>(record_log as *const c_void) });
-        let functions = fmi2CallbackFunctions {
-            logger,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*log as *const Log as *mut c_void,
-        };
+        let functions = callbacks(&log);
         let name = CString::new(name).expect("no NUL");
         let guid = CString::new(GUID).expect("no NUL");
         let c = unsafe { fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), c"".as_ptr(), &functions, fmi2False, fmi2False) };
@@ -220,7 +185,7 @@ impl Fmu {
             fmi2OK if !s.is_null() => Ok(s),
             fmi2Error if s.is_null() => {
                 let log = self.log.lock().unwrap();
-                Err(log.iter().filter(|(st, _)| *st == fmi2Error).map(|(_, m)| m.clone()).collect::<Vec<_>>().join(" | "))
+                Err(log.iter().filter(|l| l.status == fmi2Error).map(|l| l.message.clone()).collect::<Vec<_>>().join(" | "))
             }
             other => panic!("fmi2DeSerializeFMUstate returned {other} with state {s:?}"),
         }
