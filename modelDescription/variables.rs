@@ -465,7 +465,23 @@ fn sat64(v: u64) -> i32 {
 
 /// Index into `VARIABLES` of the variable of a type with a value reference.
 pub fn find(var_type: VarType, vr: u32) -> Option<&'static Variable> {
-    VARIABLES.iter().find(|v| v.vr == vr && v.var_type() == var_type)
+    // Per type, a table from value reference to position, built on first use:
+    // a lookup costs one index, whatever the number of variables.
+    static INDEX: std::sync::OnceLock<[Vec<Option<u16>>; 3]> = std::sync::OnceLock::new();
+    let index = INDEX.get_or_init(|| {
+        let mut index: [Vec<Option<u16>>; 3] = Default::default();
+        for (i, v) in VARIABLES.iter().enumerate() {
+            let table = &mut index[v.var_type() as usize];
+            let at = v.vr as usize;
+            if table.len() <= at {
+                table.resize(at + 1, None);
+            }
+            table[at] = Some(i as u16);
+        }
+        index
+    });
+    let at = index[var_type as usize].get(vr as usize).copied().flatten()?;
+    Some(&VARIABLES[at as usize])
 }
 
 #[cfg(test)]

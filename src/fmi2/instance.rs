@@ -444,32 +444,34 @@ impl Instance {
 
     /// All values are checked before any is taken, so a rejected call changes nothing.
     pub fn set_real(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> CallResult {
-        let mut vars = Vec::with_capacity(vrs.len());
         for (vr, x) in vrs.iter().zip(values) {
             let v = self.lookup(VarType::Real, *vr, "fmi2SetReal")?;
             self.check_settable(v, "fmi2SetReal")?;
             Self::check_range(v, *x, "fmi2SetReal")?;
-            vars.push((v, *x));
         }
         let mut candidate = None::<Params>;
-        for (v, x) in &vars {
-            if let Access::RealParam { set, .. } = v.access {
-                set(candidate.get_or_insert_with(|| self.params.clone()), *x);
+        let (mut inputs, mut rates, mut inputs_set) = (self.inputs, self.input_rates, false);
+        for (vr, x) in vrs.iter().zip(values) {
+            match self.lookup(VarType::Real, *vr, "fmi2SetReal")?.access {
+                Access::RealParam { set, .. } => set(candidate.get_or_insert_with(|| self.params.clone()), *x),
+                Access::Input { slot, .. } => {
+                    inputs[slot as usize] = *x;
+                    // A new value restarts the input's interpolation from it.
+                    rates[slot as usize] = 0.0;
+                    inputs_set = true;
+                }
+                _ => {}
             }
         }
         if let Some(p) = candidate {
             validate_parameters(&p)?;
             self.take_parameters(p);
         }
-        for (v, x) in vars {
-            if let Access::Input { slot, .. } = v.access {
-                self.inputs[slot as usize] = x;
-                // A new value restarts the input's interpolation from it.
-                self.input_rates[slot as usize] = 0.0;
-                self.observation = None;
-            }
+        if inputs_set {
+            self.inputs = inputs;
+            self.input_rates = rates;
+            self.refresh_inputs();
         }
-        self.refresh_inputs();
         Ok(fmi2OK)
     }
 
