@@ -277,10 +277,10 @@ pub static VARIABLES: &[Variable] = &[
         / p.gear3_radius_input
         + p.ratio_gear3() * (o.output_shaft_deflection + o.lash_displacement[FINAL_DRIVE] / p.final_drive_radius_pinion)),
     // --- outputs: clunk metrics (definitions in crate::metrics) ---------------------
-    real_out!(70, "clunk.Q1", "rpm", "Q1: largest speed change of the engine-referred differential within clunk.impactWindow of a final-drive impact",
+    real_out!(70, "clunk.Q1", "rpm", "Q1: largest speed change of the engine-referred differential over a final-drive impact pulse (at most clunk.impactWindow)",
         |o, p| o.metrics.q1()),
     real_out!(71, "clunk.Q2", "rad/s2", "Q2: peak-to-peak differential acceleration since clunk.windowStart", |o, p| o.metrics.q2()),
-    real_out!(72, "clunk.Q3", "N.m", "Q3: largest final-drive torque |R_DF F_D| within clunk.impactWindow of an impact", |o, p| o
+    real_out!(72, "clunk.Q3", "N.m", "Q3: largest first peak of the final-drive torque |R_DF F_D| over an impact pulse (at most clunk.impactWindow)", |o, p| o
         .metrics
         .q3()),
     int_out!(40, "clunk.Q4", Some(0.0), Some(4.0), "Q4: nature of the final-drive impacts: 0 none, 1 S(1), 2 S(m), 3 D(1), 4 D(m)",
@@ -399,7 +399,7 @@ pub static VARIABLES: &[Variable] = &[
     real_param!(1070, "clunk.windowStart", clunk_window_start, TUNABLE, "s", None, None,
         "Time from which the clunk metrics are measured (set it to the start of the torque event)"),
     real_param!(1071, "clunk.impactWindow", clunk_impact_window, FIXED, "s", Some(1e-5), Some(1.0),
-        "Time after each final-drive impact over which Q1 and Q3 are taken"),
+        "Longest impact pulse: Q1 and Q3 are taken over each pulse, ended here at the latest"),
     Variable {
         name: "contact.model",
         vr: 1000,

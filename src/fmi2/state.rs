@@ -19,7 +19,8 @@ use crate::solver::Stats;
 
 pub const SNAPSHOT_MAGIC: u64 = 0x4443_4c4b_534e_4150;
 const BYTES_MAGIC: &[u8; 8] = b"DCLKSTAT";
-const FORMAT_VERSION: u32 = 1;
+/// 2: clunk-metric slots reordered for the impact-pulse definitions.
+const FORMAT_VERSION: u32 = 2;
 
 /// Everything of an instance that a restore brings back (not its name or logger).
 #[derive(Clone)]

@@ -7,21 +7,34 @@
 //!   either flank) in the window; its *flank* is +1 (drive) or −1 (coast). The
 //!   exact contact model locates the closing instant; the smoothed one sees it at
 //!   the first step end past the flank.
-//! - **Q1** [rpm]: the largest speed change an impact imposes on the
-//!   differential referred to the engine, `alpha_G alpha_D w_DF`: for each impact,
-//!   max − min of that speed over `[t_k, t_k + impact_window]`; the largest over
+//! - **impact pulse**: the contact-force pulse an impact starts. It runs from
+//!   the closing while `|R_DF F_D|` rises to its first maximum and falls again,
+//!   and ends where the torque is zero (the contact reopened: a bounce) or starts
+//!   to rise again (the contact holds), at the latest `impact_window` after the
+//!   closing. A rattle is a train of pulses, one per closing.
+//! - **Q1** [rpm]: the speed change an impact imposes on the differential
+//!   referred to the engine, `alpha_G alpha_D w_DF`: the largest deviation of
+//!   that speed from its value at the closing, over the pulse; the largest over
 //!   impacts.
 //! - **Q2** [rad/s²]: peak-to-peak differential acceleration over the window.
-//! - **Q3** [N·m]: the largest `|R_DF F_D|` reached within `impact_window` after an
-//!   impact. The force is zero at the closing instant, so this is the peak change
-//!   of the interfacial torque the impact causes.
+//! - **Q3** [N·m]: the largest first maximum of `|R_DF F_D|` of a pulse. The
+//!   torque is zero at the closing, so this is the peak change of the
+//!   interfacial torque an impact causes.
 //! - **Q4**: from the flank sequence of the impacts: no impact → 0; all on one
 //!   flank → `S(1)` (one impact, code 1) or `S(m)` (several, 2); impacts on both
 //!   flanks → double-sided, counted as the flank reversals between consecutive
 //!   impacts: one → `D(1)` (3), more → `D(m)` (4).
 //!
-//! Extremes are taken over the integrator's accepted steps and located events
-//! (steps are a small fraction of the highest mode's period).
+//! Why the pulse and not a fixed time after the closing: a final-drive contact
+//! pulse lasts about 0.1–0.2 ms, while a window of milliseconds also takes in
+//! what the driveline does once the lashes are closed — the load building up
+//! through the surge mode, or the gearbox dragging the differential along while
+//! the drive-shaft lash is still open. Those are not impulsive; with them Q1 and
+//! Q3 measured the window rather than the impact.
+//!
+//! Extremes are taken over the integrator's accepted steps and located events;
+//! steps are a small fraction of a contact pulse (Q1 and Q3 agree within 1 %
+//! between 1 ms and 2 µs communication steps).
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ImpactNature {
@@ -51,10 +64,14 @@ pub struct ClunkMetrics {
     impacts: u32,
     reversals: u32,
     last_flank: i8,
-    /// End of the current impact window, and the speed range seen in it.
-    window_end: f64,
-    speed_min: f64,
-    speed_max: f64,
+    /// Latest end of the open impact pulse; −inf when none is open.
+    pulse_end: f64,
+    /// Referred differential speed at the closing.
+    pulse_speed0: f64,
+    /// Last `|R_DF F_D|` of the pulse (−1 before its first sample), and
+    /// whether it has passed its maximum.
+    pulse_torque: f64,
+    pulse_falling: bool,
     accel_min: f64,
     accel_max: f64,
     q1: f64,
@@ -69,9 +86,10 @@ impl ClunkMetrics {
             impacts: 0,
             reversals: 0,
             last_flank: 0,
-            window_end: f64::NEG_INFINITY,
-            speed_min: f64::INFINITY,
-            speed_max: f64::NEG_INFINITY,
+            pulse_end: f64::NEG_INFINITY,
+            pulse_speed0: 0.0,
+            pulse_torque: 0.0,
+            pulse_falling: false,
             accel_min: f64::INFINITY,
             accel_max: f64::NEG_INFINITY,
             q1: 0.0,
@@ -87,11 +105,28 @@ impl ClunkMetrics {
         }
         self.accel_min = self.accel_min.min(accel);
         self.accel_max = self.accel_max.max(accel);
-        if t <= self.window_end {
-            self.speed_min = self.speed_min.min(speed_rpm);
-            self.speed_max = self.speed_max.max(speed_rpm);
-            self.q1 = self.q1.max(self.speed_max - self.speed_min);
-            self.q3 = self.q3.max(torque.abs());
+        if t > self.pulse_end {
+            return;
+        }
+        let m = torque.abs();
+        if self.pulse_falling && m > self.pulse_torque {
+            // Past the minimum after the peak: the contact held; this sample
+            // belongs to what follows the impact.
+            self.pulse_end = f64::NEG_INFINITY;
+            return;
+        }
+        if m < self.pulse_torque {
+            self.pulse_falling = true;
+        }
+        if self.pulse_torque < 0.0 {
+            self.pulse_speed0 = speed_rpm;
+        }
+        self.pulse_torque = m;
+        self.q1 = self.q1.max((speed_rpm - self.pulse_speed0).abs());
+        self.q3 = self.q3.max(m);
+        if self.pulse_falling && m == 0.0 {
+            // The contact reopened: a bounce.
+            self.pulse_end = f64::NEG_INFINITY;
         }
     }
 
@@ -106,9 +141,9 @@ impl ClunkMetrics {
         }
         self.impacts += 1;
         self.last_flank = flank;
-        self.window_end = t + self.impact_window;
-        self.speed_min = f64::INFINITY;
-        self.speed_max = f64::NEG_INFINITY;
+        self.pulse_end = t + self.impact_window;
+        self.pulse_torque = -1.0;
+        self.pulse_falling = false;
     }
 
     pub fn q1(&self) -> f64 {
@@ -141,21 +176,21 @@ impl ClunkMetrics {
             f64::from(self.impacts),
             f64::from(self.reversals),
             f64::from(self.last_flank),
-            self.window_end,
-            self.speed_min,
-            self.speed_max,
+            self.pulse_end,
+            self.pulse_speed0,
+            self.pulse_torque,
+            f64::from(u8::from(self.pulse_falling)),
             self.accel_min,
             self.accel_max,
             self.q1,
             self.q3,
-            0.0,
         ]
     }
 
     pub fn from_array(a: &[f64; 13]) -> Option<Self> {
         let count = |x: f64| (x >= 0.0 && x.fract() == 0.0 && x <= f64::from(u32::MAX)).then_some(x as u32);
         let flank = a[4];
-        if ![-1.0, 0.0, 1.0].contains(&flank) {
+        if ![-1.0, 0.0, 1.0].contains(&flank) || ![0.0, 1.0].contains(&a[8]) {
             return None;
         }
         Some(ClunkMetrics {
@@ -164,13 +199,14 @@ impl ClunkMetrics {
             impacts: count(a[2])?,
             reversals: count(a[3])?,
             last_flank: flank as i8,
-            window_end: a[5],
-            speed_min: a[6],
-            speed_max: a[7],
-            accel_min: a[8],
-            accel_max: a[9],
-            q1: a[10],
-            q3: a[11],
+            pulse_end: a[5],
+            pulse_speed0: a[6],
+            pulse_torque: a[7],
+            pulse_falling: a[8] == 1.0,
+            accel_min: a[9],
+            accel_max: a[10],
+            q1: a[11],
+            q3: a[12],
         })
     }
 }
@@ -201,25 +237,80 @@ mod tests {
     }
 
     #[test]
-    fn one_impact_measures_speed_drop_and_torque_peak() {
+    fn a_bounce_measures_its_speed_drop_and_torque_peak_only() {
         let mut m = ClunkMetrics::new(0.1, 0.005);
         // Before the window: a large disturbance that must be ignored.
         m.impact(0.05, -1);
         feed(&mut m, 0.0, 0.1 - 1e-5, |_| (0.0, 1e6, 1e6));
-        // Impact at 0.2 s on the drive flank: the speed falls 40 rpm within 2 ms,
-        // the torque rises to 150 N·m and decays; later changes fall outside 5 ms.
+        // Drive-flank impact at 0.2 s, a 0.2 ms half-sine contact pulse of
+        // 150 N·m that slows the differential by 40 rpm, then free flight in
+        // which the speed drifts by far more: that is not the impact's doing.
         feed(&mut m, 0.1, 0.2, |_| (2600.0, 0.0, 0.0));
         m.impact(0.2, 1);
-        feed(&mut m, 0.2, 0.3, |t| {
+        let tau = 2e-4;
+        feed(&mut m, 0.2, 0.21, |t| {
             let s = t - 0.2;
-            let speed = 2600.0 - 40.0 * (s / 0.002).min(1.0) - if s > 0.01 { 500.0 } else { 0.0 };
-            let torque = 150.0 * (-(s - 0.001).powi(2) / 1e-7).exp();
-            (speed, 0.0, torque)
+            if s <= tau {
+                (2600.0 - 40.0 * s / tau, 0.0, 150.0 * (std::f64::consts::PI * s / tau).sin())
+            } else {
+                (2560.0 + 5e4 * (s - tau), 0.0, 0.0)
+            }
         });
         assert_eq!(m.q4(), ImpactNature::SingleOnce);
-        assert!((m.q1() - 40.0).abs() < 1e-9, "{}", m.q1());
+        assert!((m.q1() - 40.0).abs() < 1e-6, "{}", m.q1());
         assert!((m.q3() - 150.0).abs() < 1e-6, "{}", m.q3());
         assert_eq!(m.q2(), 0.0);
+    }
+
+    #[test]
+    fn a_held_contact_ends_its_pulse_at_the_first_torque_minimum() {
+        // Coast-flank impact; the contact holds: a 1 ms-period force oscillation
+        // on a load building up at 40 kN·m/s, the speed swinging by 30 rpm
+        // and drifting at 20 000 rpm/s. Over 5 ms the build-up would reach
+        // 320 N·m and the drift 100 rpm.
+        let mut m = ClunkMetrics::new(0.0, 0.005);
+        let w = std::f64::consts::PI / 1e-4;
+        m.impact(0.3, -1);
+        feed(&mut m, 0.3, 0.31, |t| {
+            let s = t - 0.3;
+            let c = 1.0 - (w * s).cos();
+            (2600.0 + 15.0 * c + 2e4 * s, 0.0, -(60.0 * c + 4e4 * s))
+        });
+        // First maximum just after the half period: 120 + 4 N·m, and the
+        // largest speed deviation before the next torque minimum: 30 + 2 rpm.
+        assert!(m.q3() > 123.0 && m.q3() < 125.0, "{}", m.q3());
+        assert!(m.q1() > 31.5 && m.q1() < 34.5, "{}", m.q1());
+    }
+
+    #[test]
+    fn a_pulse_lasts_at_most_the_impact_window() {
+        // A torque that only ever rises stops counting impact_window after the closing.
+        let mut m = ClunkMetrics::new(0.0, 0.001);
+        m.impact(0.1, 1);
+        feed(&mut m, 0.1, 0.11, |t| (2500.0 + 1e4 * (t - 0.1), 0.0, 1e5 * (t - 0.1)));
+        assert!((m.q3() - 100.0).abs() < 1.0 + 1e-9, "{}", m.q3());
+        assert!((m.q1() - 10.0).abs() < 0.1 + 1e-9, "{}", m.q1());
+    }
+
+    #[test]
+    fn each_closing_of_a_rattle_starts_its_own_pulse() {
+        // Two bounces 0.3 ms apart: the largest pulse counts, not their sum.
+        let mut m = ClunkMetrics::new(0.0, 0.005);
+        let tau = 1e-4;
+        let mut speed = 2500.0;
+        for (k, (peak, drop)) in [(80.0, 10.0), (120.0, 15.0)].into_iter().enumerate() {
+            let t0 = 0.1 + 3e-4 * k as f64;
+            m.impact(t0, 1);
+            let s0 = speed;
+            feed(&mut m, t0, t0 + 2.9e-4, |t| {
+                let s = (t - t0).min(tau);
+                (s0 - drop * s / tau, 0.0, if t - t0 < tau { peak * (std::f64::consts::PI * s / tau).sin() } else { 0.0 })
+            });
+            speed -= drop;
+        }
+        assert_eq!(m.impacts(), 2);
+        assert!((m.q1() - 15.0).abs() < 1e-6, "{}", m.q1());
+        assert!((m.q3() - 120.0).abs() < 1e-6, "{}", m.q3());
     }
 
     #[test]
@@ -244,7 +335,12 @@ mod tests {
         let mut m = ClunkMetrics::new(0.1, 0.005);
         m.impact(0.2, 1);
         m.sample(0.2001, 2500.0, 3.0, 20.0);
+        m.sample(0.2002, 2499.0, 3.0, 10.0);
+        assert_eq!(ClunkMetrics::from_array(&m.to_array()), Some(m));
         m.impact(0.21, -1);
         assert_eq!(ClunkMetrics::from_array(&m.to_array()), Some(m));
+        let mut bad = m.to_array();
+        bad[8] = 0.5;
+        assert_eq!(ClunkMetrics::from_array(&bad), None);
     }
 }

@@ -155,7 +155,7 @@ pub struct Params {
     // --- clunk metrics (crate::metrics) -------------------------------------
     /// Time from which the clunk metrics are measured [s].
     pub clunk_window_start: f64,
-    /// Time after each impact over which Q1 and Q3 are taken [s].
+    /// Longest impact pulse over which Q1 and Q3 are taken [s].
     pub clunk_impact_window: f64,
 }
 
@@ -244,8 +244,8 @@ impl Default for Params {
             tolerance: 1.0e-6,
             initial_engine_speed: 2500.0 * std::f64::consts::PI / 30.0,
             clunk_window_start: 0.0,
-            // About a quarter period of the 63 Hz gearbox mode: long enough for
-            // the impulsive speed change, short of the surge that follows.
+            // An upper bound only: final-drive contact pulses last 0.1–0.2 ms and
+            // end by themselves (see crate::metrics).
             clunk_impact_window: 0.005,
         }
     }

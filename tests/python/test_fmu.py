@@ -204,6 +204,21 @@ def test_every_variable_is_readable_after_initialisation(fmu_dir, model_descript
             assert np.all(np.isfinite(result[variable.name])), variable.name
 
 
+# Paper Table 1, 7-DOF column.
+TABLE_1_FREQUENCIES_HZ = (7.5, 63.3, 329.2)
+
+
+def test_default_fmu_reproduces_the_paper_natural_frequencies(fmu_dir):
+    names = ["modal.f1", "modal.f2", "modal.f3", "modal.f4"]
+    result = fmpy.simulate_fmu(fmu_dir, stop_time=OUTPUT_INTERVAL, output_interval=OUTPUT_INTERVAL, output=names)
+    frequencies = [float(result[n][-1]) for n in names]
+    for got, paper in zip(frequencies, TABLE_1_FREQUENCIES_HZ):
+        # the calibration's acceptance band: 0.5 % of each Table 1 frequency
+        assert abs(got / paper - 1.0) < 0.005, (got, paper)
+    # the 7-DOF reduction is claimed valid up to 350 Hz: nothing else below it
+    assert frequencies[3] > 350.0, frequencies
+
+
 def test_parameters_read_back_their_start_values(fmu_dir, model_description):
     declared = [
         v for v in model_description.modelVariables if v.causality in ("parameter", "input") and v.start is not None

@@ -9,6 +9,7 @@ mod bench;
 mod calibrate;
 mod fmu;
 mod importer;
+mod report;
 mod scenario;
 mod tipin;
 
@@ -25,6 +26,7 @@ fn main() -> ExitCode {
         "tipin" => tipin::run(rest),
         "calibrate" => calibrate::run(rest),
         "bench" => bench::run(rest),
+        "report" => report::run(rest),
         "help" | "-h" | "--help" => {
             println!("{}", HELP);
             Ok(())
@@ -46,4 +48,5 @@ tasks:
   fmu         build in release and package target/fmu/DrivelineClunk.fmu
   tipin       build the FMU and simulate the paper's tip-in (torque B) through the FMI ABI
   calibrate   fit the default inertias and stiffnesses to the paper's Table 1
-  bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json";
+  bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json
+  report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md";
