@@ -5,8 +5,13 @@
 //! nothing is changed by a rejected call. An FMU state belongs to the instance
 //! that made it: other instances reject it, and fmi2FreeInstance frees the
 //! states its instance still holds.
+//!
+//! # Safety
+//! Every function's contract is the FMI 2.0 standard's: pointers are the
+//! importer's, valid for the lengths it passes. Handles are checked against the
+//! live set before use; null arrays are refused.
 
-#![allow(non_snake_case)]
+#![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use std::collections::BTreeMap;
 use std::ffi::{CStr, CString, c_char};

@@ -33,11 +33,6 @@ impl TransaxleDrag {
         self.a1 + self.a2 * s + self.a3 * s * s
     }
 
-    /// Common factor `g_Gamma g_Omega` of the three drags.
-    pub fn factor(&self, oil_temperature: f64, engine_speed: f64) -> f64 {
-        self.temperature_factor(oil_temperature) * self.speed_factor(engine_speed)
-    }
-
     /// Drag torque on a body turning at `body_speed`, opposing its rotation.
     #[inline]
     pub fn torque(reference_drag: f64, factor: f64, body_speed: f64) -> f64 {
@@ -69,7 +64,8 @@ mod tests {
 
     #[test]
     fn unit_factor_at_reference_conditions() {
-        assert!((drag().factor(353.15, 261.8) - 1.0).abs() < 1e-12);
+        let d = drag();
+        assert!((d.temperature_factor(353.15) * d.speed_factor(261.8) - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -221,10 +221,6 @@ impl Driveline {
         self.error_scale[i]
     }
 
-    pub fn inertias(&self) -> &[f64; N_BODIES] {
-        &self.inertia
-    }
-
     /// Rates of the six deflections from the body speeds.
     #[inline]
     fn deflection_rates(&self, w: &[f64]) -> [f64; 6] {
