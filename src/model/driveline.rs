@@ -103,8 +103,11 @@ pub struct Driveline {
     /// Reference drags times the oil-temperature factor (constant between retunes).
     drag_reference: [f64; 3],
     road: RoadLoad,
-    /// Constant modal damping matrix, row-major (zero for element damping).
-    damping: [[f64; N_BODIES]; N_BODIES],
+    /// Constant modal damping matrix by columns, padded to 8 rows so the
+    /// product with the speeds runs in whole SIMD lanes (zero for element damping).
+    damping: [[f64; 8]; N_BODIES],
+    /// Whether element dampers are the damping model.
+    element_dampers: bool,
     /// Element damper coefficients, per element (zero for modal damping).
     element_damping: [f64; 6],
     model: ContactModel,
@@ -132,13 +135,13 @@ impl Driveline {
             Lash { stiffness: p.final_drive_stiffness, half_play: p.final_drive_backlash },
             Lash { stiffness: p.drive_shaft_stiffness, half_play: p.drive_shaft_lash },
         ];
-        let mut damping = [[0.0; N_BODIES]; N_BODIES];
+        let mut damping = [[0.0; 8]; N_BODIES];
         let mut element_damping = [0.0; 6];
         match p.damping_model {
             DampingModel::ModalConstant => {
                 let c = linear::modal_damping(p, p.damping_ratio);
-                for (i, row) in damping.iter_mut().enumerate() {
-                    for (j, v) in row.iter_mut().enumerate() {
+                for (j, column) in damping.iter_mut().enumerate() {
+                    for (i, v) in column.iter_mut().take(N_BODIES).enumerate() {
                         *v = c[(i, j)];
                     }
                 }
@@ -206,6 +209,7 @@ impl Driveline {
             }),
             damping,
             element_damping,
+            element_dampers: p.damping_model == DampingModel::ElementContact,
             model: p.contact_model,
             sigma: p.smoothing_sigma,
             friction_velocity_scale: p.friction_velocity_scale,
@@ -274,12 +278,11 @@ impl Driveline {
         }
         element[0] = clutch_elastic;
         element[3] = self.k_os * y[3];
-        // Element dampers (zero coefficients under modal damping).
-        element[0] += self.element_damping[0] * rates[0];
-        element[3] += self.element_damping[3] * rates[3];
-        for l in 0..4 {
-            let e = LASH_STATE[l];
-            if self.element_damping[e] != 0.0 {
+        if self.element_dampers {
+            element[0] += self.element_damping[0] * rates[0];
+            element[3] += self.element_damping[3] * rates[3];
+            for l in 0..4 {
+                let e = LASH_STATE[l];
                 element[e] += self.element_damping[e] * rates[e] * self.contact_weight(l, y[e], modes);
             }
         }
@@ -304,13 +307,14 @@ impl Driveline {
             self.rdf * fd - tds - drag[2],
             tds - road,
         ];
-        for (i, ti) in tau.iter_mut().enumerate() {
-            let row = &self.damping[i];
-            let mut c = 0.0;
-            for j in 0..N_BODIES {
-                c += row[j] * w[j];
+        let mut damping = [0.0; 8];
+        for (column, wj) in self.damping.iter().zip(w) {
+            for (d, c) in damping.iter_mut().zip(column) {
+                *d += c * wj;
             }
-            *ti -= c;
+        }
+        for (ti, d) in tau.iter_mut().zip(damping) {
+            *ti -= d;
         }
 
         let friction = match self.model {
@@ -414,9 +418,9 @@ impl Driveline {
     pub fn damping_power(&self, y: &[f64; N_STATES], modes: &Modes) -> f64 {
         let w = &y[SPEED..];
         let mut p = 0.0;
-        for i in 0..N_BODIES {
-            for j in 0..N_BODIES {
-                p += w[i] * self.damping[i][j] * w[j];
+        for j in 0..N_BODIES {
+            for i in 0..N_BODIES {
+                p += w[i] * self.damping[j][i] * w[j];
             }
         }
         let rates = self.deflection_rates(w);
