@@ -246,6 +246,27 @@ impl Simulation {
         }
     }
 
+    /// Kinetic energy of the bodies plus elastic energy of the exact laws [J].
+    pub fn stored_energy(&self) -> f64 {
+        let d = &self.plant.driveline;
+        d.kinetic_energy(self.state()) + d.elastic_energy(self.state())
+    }
+
+    /// Net power into the stored energy [W]: the engine's, minus what the
+    /// transaxle drag, road load, viscous damping and clutch friction take.
+    /// Its integral over a run is the change of `stored_energy` (energy audit).
+    pub fn net_power(&self) -> f64 {
+        let o = self.observe();
+        let w = o.speed;
+        o.loads.engine_torque * w[0]
+            - o.loads.drag[0] * w[2]
+            - o.loads.drag[1] * w[4]
+            - o.loads.drag[2] * w[5]
+            - o.loads.road * w[6]
+            - o.loads.clutch_friction * (w[0] - w[1])
+            - self.plant.driveline.damping_power(self.state(), &self.plant.modes)
+    }
+
     pub fn snapshot(&self) -> SimulationState {
         let (t, y, h, err_old, stats, k1) = self.solver.parts();
         SimulationState {

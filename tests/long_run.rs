@@ -3,7 +3,6 @@
 
 use std::time::Instant;
 
-use driveline_clunk::model::driveline::SPEED;
 use driveline_clunk::model::{Inputs, Params};
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
 use driveline_clunk::simulation::Simulation;
@@ -28,28 +27,12 @@ fn a_minute_of_tip_in_tip_out_cycles() {
     // a road-load and friction-laden run is the realistic case.
     let p = Params::default();
     let mut sim = Simulation::new(&p, 0.0, Inputs::constant(engine_torque(0.0).0, 0.0));
-    let energy = |sim: &Simulation| {
-        let d = &sim.plant.driveline;
-        d.kinetic_energy(sim.state()) + d.elastic_energy(sim.state())
-    };
-    // Net power: engine, minus drags, road, damping and clutch friction.
-    let power = |sim: &Simulation| {
-        let o = sim.observe();
-        let w = o.speed;
-        o.loads.engine_torque * w[0]
-            - o.loads.drag[0] * w[2]
-            - o.loads.drag[1] * w[4]
-            - o.loads.drag[2] * w[5]
-            - o.loads.road * w[6]
-            - o.loads.clutch_friction * (w[0] - w[1])
-            - sim.plant.driveline.damping_power(sim.state(), &sim.plant.modes)
-    };
-    let e0 = energy(&sim);
+    let e0 = sim.stored_energy();
     let dt = 1e-5;
     let steps_per_cycle = (CYCLE / dt).round() as usize;
     let mut work = 0.0;
     let mut gross = 0.0;
-    let mut p_prev = power(&sim);
+    let mut p_prev = sim.net_power();
     let mut cycle_times = Vec::new();
     for c in 0..CYCLES {
         let start = Instant::now();
@@ -58,7 +41,7 @@ fn a_minute_of_tip_in_tip_out_cycles() {
             let (u, du) = engine_torque(t);
             sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
             sim.advance_to(t + dt).expect("integration succeeds");
-            let p_now = power(&sim);
+            let p_now = sim.net_power();
             work += 0.5 * (p_prev + p_now) * dt;
             gross += 0.5 * (p_prev.abs() + p_now.abs()) * dt;
             p_prev = p_now;
@@ -69,13 +52,13 @@ fn a_minute_of_tip_in_tip_out_cycles() {
     let o = sim.observe();
     assert!(o.impacts.count[2] >= 2 * CYCLES as u32, "every tip-in and tip-out crosses the final drive");
     assert!((o.time - CYCLE * CYCLES as f64).abs() < 1e-9);
-    assert!(o.speed[SPEED - SPEED] > 0.0);
+    assert!(o.speed[0] > 0.0, "the engine still turns");
 
     // Energy: what the state holds changed by the net work done on it. The
     // trapezoidal rule at 10 µs over kinks at every contact switch and friction
     // stick/slip bounds the mismatch; 1e-4 of the gross energy flow leaves a
     // margin of several over what was measured.
-    let de = energy(&sim) - e0;
+    let de = sim.stored_energy() - e0;
     assert!((de - work).abs() < 1e-4 * gross, "dE {de} J, net work {work} J, gross flow {gross} J");
 
     // Cost per cycle at the end is that at the start (no growth of any history):

@@ -43,34 +43,18 @@ fn energy_balance_without_friction() {
     let ev = tip_in_b();
     let (t0, _) = ev.torque(0.0);
     let mut sim = Simulation::new(&p, 0.0, Inputs::constant(t0, 0.0));
-    let energy = |sim: &Simulation| {
-        let d = &sim.plant.driveline;
-        d.kinetic_energy(sim.state()) + d.elastic_energy(sim.state())
-    };
-    // Net power into the driveline: engine, minus drags, road load and damping.
-    let power = |sim: &Simulation| {
-        let o = sim.observe();
-        let w = o.speed;
-        let d = &sim.plant.driveline;
-        o.loads.engine_torque * w[0]
-            - o.loads.drag[0] * w[2]
-            - o.loads.drag[1] * w[4]
-            - o.loads.drag[2] * w[5]
-            - o.loads.road * w[6]
-            - d.damping_power(sim.state(), &sim.plant.modes)
-    };
-    let e0 = energy(&sim);
+    let e0 = sim.stored_energy();
     let dt = 2e-6;
     let mut work = 0.0;
     let mut engine_work = 0.0;
-    let mut p_prev = power(&sim);
+    let mut p_prev = sim.net_power();
     let mut pe_prev = sim.observe().loads.engine_torque * sim.state()[SPEED];
     for k in 0..(0.25 / dt) as usize {
         let t = k as f64 * dt;
         let (u, du) = ev.torque(t);
         sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
         sim.advance_to(t + dt).unwrap();
-        let p_now = power(&sim);
+        let p_now = sim.net_power();
         let pe_now = sim.observe().loads.engine_torque * sim.state()[SPEED];
         work += 0.5 * (p_prev + p_now) * dt;
         engine_work += 0.5 * (pe_prev + pe_now) * dt;
@@ -78,7 +62,7 @@ fn energy_balance_without_friction() {
         pe_prev = pe_now;
     }
     assert!(sim.observe().impacts.count[2] > 0, "the run must cross the lashes");
-    let de = energy(&sim) - e0;
+    let de = sim.stored_energy() - e0;
     // Trapezoidal quadrature at 2 µs of a power with kinks at the contact
     // switches, and the integrator at 1e-9: agreement to 1e-5 of the engine's work.
     let err = (de - work).abs();
