@@ -140,6 +140,19 @@ impl<const N: usize> Dopri5<N> {
         (std::array::from_fn(|i| self.rtol * sys.error_scale(i)), std::array::from_fn(|i| self.rtol * sys.relative_weight(i)))
     }
 
+    /// Squared scaled error norm of a trial step. Components with an absolute
+    /// tolerance only use its reciprocal, computed once: divisions were a tenth
+    /// of a run's time.
+    #[inline(always)]
+    fn error_norm_squared(y0: &[f64; N], y1: &[f64; N], e: &[f64; N], atol: &[f64; N], rtol: &[f64; N], inv_atol: &[f64; N]) -> f64 {
+        let mut sum = 0.0;
+        for i in 0..N {
+            let r = if rtol[i] == 0.0 { e[i] * inv_atol[i] } else { e[i] / (atol[i] + rtol[i] * y0[i].abs().max(y1[i].abs())) };
+            sum += r * r;
+        }
+        sum
+    }
+
     /// Initial step after Hairer's `hinit`, simplified: the step at which an
     /// Euler step changes the state by about its tolerance, bounded.
     fn initial_step(&self, atol: &[f64; N], rtol: &[f64; N], span: f64) -> f64 {
@@ -172,6 +185,7 @@ impl<const N: usize> Dopri5<N> {
             sys.expected_signs(self.t, &self.y, &mut signs);
         }
         let (atol, rtol) = self.tolerances(sys);
+        let inv_atol: [f64; N] = std::array::from_fn(|i| 1.0 / atol[i]);
         let mut ln_err_old = self.err_old.ln();
         let mut events_here = 0u32;
         let mut last_rejected = false;
@@ -225,13 +239,11 @@ impl<const N: usize> Dopri5<N> {
             sys.rhs(t + h, &y1, &mut k7);
             self.stats.rhs_evaluations += 6;
 
-            // Scaled components first, then the sum: the divisions run in
-            // parallel instead of queueing behind one accumulator.
-            let scaled: [f64; N] = std::array::from_fn(|i| {
-                let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                e / (atol[i] + rtol[i] * y[i].abs().max(y1[i].abs()))
-            });
-            let err = (scaled.iter().map(|x| x * x).sum::<f64>() / N as f64).sqrt();
+            let mut e = [0.0; N];
+            for i in 0..N {
+                e[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            }
+            let err = (Self::error_norm_squared(&y, &y1, &e, &atol, &rtol, &inv_atol) / N as f64).sqrt();
 
             if !err.is_finite() || err > 1.0 {
                 // Reject: shrink (a non-finite trial is treated as a huge error).
