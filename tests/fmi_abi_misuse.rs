@@ -380,11 +380,18 @@ fn freeing_an_instance_twice_does_not_crash_and_its_handle_stays_dead() {
     assert!(fmu.take_log().iter().all(|l| l.status < fmi2Error), "a freed instance logs nothing more");
 }
 
+/// Makes the allocations the FMU keeps for the life of the process (the live-handle
+/// registry's first node, the value-reference index built on first lookup), so a leak
+/// measurement that follows sees only what its own calls hold.
+fn warm_up_lasting_allocations() {
+    let fmu = Fmu::initialised("warm-up");
+    fmu.get_real(real("speed.engine"));
+}
+
 #[test]
 fn freeing_an_instance_frees_the_fmu_states_it_still_holds() {
     let _guard = exclusive();
-    // The live-handle registry keeps its first node for good: allocate it outside the measurement.
-    drop(Fmu::new("warm-up"));
+    warm_up_lasting_allocations();
     let before = live_bytes_on_this_thread();
     {
         let fmu = Fmu::initialised("leaves states behind");
@@ -1595,8 +1602,7 @@ mod call_sequences {
         };
         let mut runner = TestRunner::new(config);
         let coverage = std::cell::RefCell::new(Coverage::default());
-        // The live-handle registry keeps its first node for good: allocate it outside the measurements.
-        drop(Fmu::new("warm-up"));
+        warm_up_lasting_allocations();
         let started = std::time::Instant::now();
         // Most sequences start from an initialised instance, where most functions apply.
         let start = prop_oneof![1 => Just(Phase::Instantiated), 1 => Just(Phase::Initialization), 4 => Just(Phase::StepComplete)];
