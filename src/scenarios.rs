@@ -95,6 +95,33 @@ impl TorqueEvent {
         (self.initial_torque() + span * p, span * dp)
     }
 
+    /// The event as an FMI cross-check input file (`<name>_in.csv`): a header
+    /// `"time","engineTorque","roadDragTorque"`, then breakpoints for an
+    /// importer that interpolates linearly, from 0 to `stop_time` [s]. A step is
+    /// two rows at the same time; the exponential is sampled every `sample` [s].
+    pub fn input_csv(&self, stop_time: f64, sample: f64) -> String {
+        assert!(stop_time > self.start && sample > 0.0, "the file must cover the event");
+        let mut times = vec![0.0, self.start];
+        match self.shape {
+            Shape::Step => times.push(self.start),
+            Shape::Ramp => times.push(self.start + SHAPE_TIME),
+            Shape::Exponential => {
+                let samples = ((stop_time - self.start) / sample).round() as usize;
+                times.extend((1..samples).map(|k| self.start + k as f64 * sample));
+            }
+        }
+        times.push(stop_time);
+        let mut csv = String::from("\"time\",\"engineTorque\",\"roadDragTorque\"\n");
+        for (i, &t) in times.iter().enumerate() {
+            // The second row at the step time carries the value after the step.
+            let torque = if i == 1 { self.initial_torque() } else { self.torque(t).0 };
+            // Times to the nanosecond: 0.103, not 0.10300000000000001.
+            let t = (t * 1e9).round() / 1e9;
+            csv.push_str(&format!("{t},{torque},0\n"));
+        }
+        csv
+    }
+
     /// A short name such as `tipin_B`.
     pub fn name(&self) -> String {
         let e = match self.event {
@@ -108,6 +135,46 @@ impl TorqueEvent {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Linear interpolation in a parsed input file, the later row at a repeated time.
+    fn interpolate(rows: &[(f64, f64)], t: f64) -> f64 {
+        let i = rows.iter().rposition(|&(ti, _)| ti <= t).expect("t is inside the file");
+        match rows.get(i + 1) {
+            Some(&(t1, v1)) => {
+                let (t0, v0) = rows[i];
+                v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+            }
+            None => rows[i].1,
+        }
+    }
+
+    #[test]
+    fn input_files_reproduce_the_torque_events() {
+        for event in [Event::TipIn, Event::TipOut] {
+            for shape in [Shape::Step, Shape::Ramp, Shape::Exponential] {
+                let ev = TorqueEvent::new(event, shape, 0.1);
+                let csv = ev.input_csv(0.6, 1e-3);
+                let mut lines = csv.lines();
+                assert_eq!(lines.next(), Some("\"time\",\"engineTorque\",\"roadDragTorque\""));
+                let rows: Vec<(f64, f64)> = lines
+                    .map(|l| {
+                        let f: Vec<f64> = l.split(',').map(|x| x.parse().expect("a number")).collect();
+                        assert_eq!((f.len(), f[2]), (3, 0.0), "{l}");
+                        (f[0], f[1])
+                    })
+                    .collect();
+                assert!(rows.windows(2).all(|w| w[0].0 <= w[1].0), "times never go back");
+                assert_eq!((rows[0].0, rows.last().unwrap().0), (0.0, 0.6));
+                // Interpolated on a fine grid, off the step itself: within the linear
+                // interpolation error of the exponential, h²/8·max|f''| = 1e-6/8·100/0.05² = 5e-3 N·m.
+                for k in 0..6000 {
+                    let t = k as f64 * 1e-4 + 0.5e-4;
+                    let error = (interpolate(&rows, t) - ev.torque(t).0).abs();
+                    assert!(error < 5e-3, "{} at t = {t}: off by {error}", ev.name());
+                }
+            }
+        }
+    }
 
     #[test]
     fn shapes_start_and_end_where_the_paper_says() {

@@ -4,6 +4,8 @@
 //! - `tipin`      the main job: build the FMU, simulate the paper's tip-in B through the FMI ABI
 //! - `calibrate`  fit the default inertias and stiffnesses to the paper's Table 1
 //! - `bench`      time the FMU through its C ABI against baselines
+//! - `report`     recompute the paper's tables and figures with the FMU
+//! - `scenarios`  write the paper's torque events as FMI cross-check input files
 
 mod bench;
 mod calibrate;
@@ -27,6 +29,7 @@ fn main() -> ExitCode {
         "calibrate" => calibrate::run(rest),
         "bench" => bench::run(rest),
         "report" => report::run(rest),
+        "scenarios" => scenario::write_input_files(rest),
         "help" | "-h" | "--help" => {
             println!("{}", HELP);
             Ok(())
@@ -49,4 +52,5 @@ tasks:
   tipin       build the FMU and simulate the paper's tip-in (torque B) through the FMI ABI
   calibrate   fit the default inertias and stiffnesses to the paper's Table 1
   bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json
-  report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md";
+  report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md
+  scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv";

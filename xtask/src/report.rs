@@ -274,6 +274,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let data = out.join("data");
     std::fs::create_dir_all(&data).map_err(|e| format!("creating {}: {e}", data.display()))?;
 
+    scenario::write_input_files(&[])?;
     let path = build()?;
     let fmu = Fmu::load(&path, &root.join("target/fmu/unpacked-report"))?;
     let (fmu_modal, impact_window) = fmu_constants(&fmu)?;

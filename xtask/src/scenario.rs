@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use driveline_clunk::scenarios::TorqueEvent;
+use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
 
 use crate::importer::Fmu;
 
@@ -151,4 +151,52 @@ pub fn run(fmu: &Fmu, event: &TorqueEvent, dt: f64, reals: &[(&str, f64)], ints:
     }
     inst.terminate()?;
     Ok(trace)
+}
+
+/// Where the paper's torque events live as FMI cross-check input files.
+pub const INPUT_FILES_DIR: &str = "docs/paper/scenarios";
+/// Sampling of the exponential shape in the input files [s]: interpolated
+/// linearly, it is within 5e-3 N·m of the exponential.
+pub const INPUT_FILE_SAMPLE: f64 = 1e-3;
+
+/// The six events of the paper (tip-in, tip-out; shapes A, B, C) as
+/// `<name>_in.csv`, covering `LEAD_TIME + AFTER_EVENT`.
+pub fn input_files() -> Vec<(String, String)> {
+    let mut files = Vec::new();
+    for event in [Event::TipIn, Event::TipOut] {
+        for shape in [Shape::Step, Shape::Ramp, Shape::Exponential] {
+            let ev = TorqueEvent::new(event, shape, LEAD_TIME);
+            files.push((format!("{}_in.csv", ev.name()), ev.input_csv(LEAD_TIME + AFTER_EVENT, INPUT_FILE_SAMPLE)));
+        }
+    }
+    files
+}
+
+/// `cargo xtask scenarios`: writes the input files into `docs/paper/scenarios/`.
+pub fn write_input_files(args: &[String]) -> Result<(), String> {
+    if let Some(a) = args.first() {
+        return Err(format!("`scenarios` takes no arguments, got `{a}`"));
+    }
+    let dir = crate::fmu::project_root().join(INPUT_FILES_DIR);
+    std::fs::create_dir_all(&dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    for (name, csv) in input_files() {
+        let path = dir.join(name);
+        std::fs::write(&path, csv).map_err(|e| format!("writing {}: {e}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn committed_input_files_are_the_generated_ones() {
+        let dir = crate::fmu::project_root().join(INPUT_FILES_DIR);
+        for (name, csv) in input_files() {
+            let on_disk = std::fs::read_to_string(dir.join(&name)).unwrap_or_default();
+            assert!(on_disk == csv, "{INPUT_FILES_DIR}/{name} is stale or missing: run `cargo xtask scenarios`");
+        }
+    }
 }
