@@ -4,7 +4,7 @@
 //! it and the FMI getters/setters dispatch through it.
 
 use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
-use crate::model::params::{ContactModel, DampingModel, Params};
+use crate::model::params::{ContactModel, DampingModel, Method, Params};
 use crate::simulation::Observation;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -436,6 +436,27 @@ pub static VARIABLES: &[Variable] = &[
                 p.damping_model = match v {
                     0 => DampingModel::ModalConstant,
                     1 => DampingModel::ElementContact,
+                    _ => return false,
+                };
+                true
+            },
+        },
+    },
+    Variable {
+        name: "solver.method",
+        vr: 1002,
+        causality: P,
+        variability: FIXED,
+        unit: "",
+        min: Some(0.0),
+        max: Some(1.0),
+        description: "Integration method: 0 RK4(3), 4 right-hand sides per step, the faster at the default tolerance; 1 Dormand-Prince 5(4), 6 per step, the faster from about 1e-7 down",
+        access: Access::IntParam {
+            get: |p| p.solver_method as i32,
+            set: |p, v| {
+                p.solver_method = match v {
+                    0 => Method::Rk43,
+                    1 => Method::Dopri5,
                     _ => return false,
                 };
                 true

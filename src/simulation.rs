@@ -7,7 +7,7 @@ use crate::model::lash::Contact;
 use crate::metrics::ClunkMetrics;
 use crate::model::driveline::FINAL_DRIVE;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
-use crate::solver::{Dopri5, HybridSystem, MAX_EVENTS, SolverError, Stats};
+use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, SolverError, Stats};
 
 /// Impacts seen on each lash: a closing of the contact on either flank.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -112,7 +112,7 @@ impl HybridSystem<N_STATES> for Plant {
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub plant: Plant,
-    pub solver: Dopri5<N_STATES>,
+    pub solver: Integrator<N_STATES>,
 }
 
 /// Everything a user can read off the driveline at one instant.
@@ -187,7 +187,7 @@ impl Simulation {
         let last_contacts = driveline.contacts(&y0, &modes);
         let metrics = ClunkMetrics::new(params.clunk_window_start, params.clunk_impact_window);
         let plant = Plant::assemble(driveline, params, modes, inputs, ImpactCounts::default(), metrics, last_contacts);
-        let solver = Dopri5::new(t0, y0, params.tolerance);
+        let solver = Integrator::new(params.solver_method, t0, y0, params.tolerance);
         Simulation { plant, solver }
     }
 
@@ -288,7 +288,7 @@ impl Simulation {
     pub fn restore(params: &Params, s: &SimulationState) -> Self {
         let driveline = Driveline::new(params);
         let plant = Plant::assemble(driveline, params, s.modes, s.inputs, s.impacts, s.metrics, s.last_contacts);
-        let solver = Dopri5::from_parts(s.t, s.y, s.k1, s.h, s.err_old, params.tolerance, s.stats);
+        let solver = Integrator::from_parts(params.solver_method, s.t, s.y, s.k1, s.h, s.err_old, params.tolerance, s.stats);
         Simulation { plant, solver }
     }
 

@@ -9,6 +9,8 @@
 //! (see `crate::linear::calibration`); each value's plausibility argument sits
 //! next to it.
 
+pub use crate::solver::Method;
+
 /// How lash and clutch-stage discontinuities are represented.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ContactModel {
@@ -149,6 +151,9 @@ pub struct Params {
     pub friction_velocity_scale: f64,
     /// Relative error tolerance of the integrator [-].
     pub tolerance: f64,
+    /// Integration method: RK4(3) (default, cheapest at the default tolerance,
+    /// where the stiffest mode bounds the step) or DOPRI5 (for tight tolerances).
+    pub solver_method: Method,
     /// Engine speed of the consistent initial state [rad/s].
     pub initial_engine_speed: f64,
 
@@ -242,6 +247,7 @@ impl Default for Params {
             smoothing_sigma: 1.0e5,
             friction_velocity_scale: 1.0e-2,
             tolerance: 1.0e-6,
+            solver_method: Method::Rk43,
             initial_engine_speed: 2500.0 * std::f64::consts::PI / 30.0,
             clunk_window_start: 0.0,
             // An upper bound only: final-drive contact pulses last 0.1–0.2 ms and

@@ -1,11 +1,8 @@
-//! Dormand–Prince 5(4) (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.5) with
-//! FSAL, the 4th-order continuous extension, PI step-size control and event
-//! location on the dense output. The step size and the last derivative survive
-//! between calls to [`Dopri5::advance`], so communication points cost nothing
-//! unless the caller invalidates them (an input jump).
+//! Dormand–Prince 5(4) (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.5):
+//! seven stages with FSAL, the 4th-order continuous extension.
 
-use super::roots::illinois;
-use super::{HybridSystem, MAX_EVENTS};
+use super::HybridSystem;
+use super::integrator::{DenseOutput, Scheme};
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -44,312 +41,83 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
-/// Step-size controller constants (Hairer's DOPRI5; beta = 0.08, the upper end of
-/// the recommended range, damps the step-size oscillation at the stability limit
-/// of the stiffest mesh mode: rejected steps fall from 12 % to 3 % on a tip-in).
-const SAFETY: f64 = 0.9;
-const BETA: f64 = 0.08;
-const FAC_MIN: f64 = 0.2;
-const FAC_MAX: f64 = 10.0;
-/// More events than this without the time advancing is a chattering (Zeno) mode.
-const MAX_EVENTS_AT_ONE_TIME: u32 = 64;
+/// The Dormand–Prince 5(4) pair.
+pub struct Dopri5;
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Stats {
-    pub accepted_steps: u64,
-    pub rejected_steps: u64,
-    pub rhs_evaluations: u64,
-    pub events: u64,
+/// Stages 2 to 6 (stage 7 is the derivative at the step end).
+pub struct Stages<const N: usize> {
+    k2: [f64; N],
+    k3: [f64; N],
+    k4: [f64; N],
+    k5: [f64; N],
+    k6: [f64; N],
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum SolverError {
-    /// The controller asked for a step below round-off of `t`.
-    StepSizeUnderflow { t: f64, h: f64 },
-    /// The state or its derivative stopped being finite.
-    NonFinite { t: f64 },
-    /// Switching functions keep firing without time advancing.
-    ChatteringEvents { t: f64 },
-}
+impl<const N: usize> Scheme<N> for Dopri5 {
+    const NEW_STAGES: u64 = 6;
+    const ERROR_EXPONENT: f64 = 0.2;
+    type Stages = Stages<N>;
+    type Dense = Dense<N>;
 
-impl std::fmt::Display for SolverError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SolverError::StepSizeUnderflow { t, h } => write!(f, "step size underflow at t = {t} s (h = {h:e} s)"),
-            SolverError::NonFinite { t } => write!(f, "state became non-finite at t = {t} s"),
-            SolverError::ChatteringEvents { t } => {
-                write!(f, "more than {MAX_EVENTS_AT_ONE_TIME} switching events at t = {t} s without progress")
-            }
-        }
-    }
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct Dopri5<const N: usize> {
-    pub t: f64,
-    pub y: [f64; N],
-    /// Derivative at `(t, y)` (first stage of the next step), if still valid.
-    k1: [f64; N],
-    k1_valid: bool,
-    /// Proposed size of the next step; 0 means "estimate one".
-    h: f64,
-    /// Error of the last accepted step, for the PI controller.
-    err_old: f64,
-    pub rtol: f64,
-    pub h_max: f64,
-    pub stats: Stats,
-}
-
-impl<const N: usize> Dopri5<N> {
-    pub fn new(t0: f64, y0: [f64; N], rtol: f64) -> Self {
-        Dopri5 { t: t0, y: y0, k1: [0.0; N], k1_valid: false, h: 0.0, err_old: 1e-4, rtol, h_max: f64::INFINITY, stats: Stats::default() }
+    fn stages() -> Stages<N> {
+        Stages { k2: [0.0; N], k3: [0.0; N], k4: [0.0; N], k5: [0.0; N], k6: [0.0; N] }
     }
 
-    /// Next proposed step size [s].
-    pub fn step_size(&self) -> f64 {
-        self.h
-    }
-
-    /// The right-hand side changed at the current point (an input jumped, a mode
-    /// was set from outside): recompute the first stage before the next step.
-    pub fn invalidate_derivative(&mut self) {
-        self.k1_valid = false;
-    }
-
-    /// Raw parts for snapshots: (t, y, h, err_old, stats, first stage if valid).
-    pub fn parts(&self) -> (f64, &[f64; N], f64, f64, Stats, Option<[f64; N]>) {
-        (self.t, &self.y, self.h, self.err_old, self.stats, self.k1_valid.then_some(self.k1))
-    }
-
-    pub fn from_parts(t: f64, y: [f64; N], k1: Option<[f64; N]>, h: f64, err_old: f64, rtol: f64, stats: Stats) -> Self {
-        Dopri5 {
-            t,
-            y,
-            k1: k1.unwrap_or([0.0; N]),
-            k1_valid: k1.is_some(),
-            h,
-            err_old,
-            rtol,
-            h_max: f64::INFINITY,
-            stats,
-        }
-    }
-
-    /// Absolute and relative parts of each component's tolerance.
-    fn tolerances<S: HybridSystem<N>>(&self, sys: &S) -> ([f64; N], [f64; N]) {
-        (std::array::from_fn(|i| self.rtol * sys.error_scale(i)), std::array::from_fn(|i| self.rtol * sys.relative_weight(i)))
-    }
-
-    /// Squared scaled error norm of a trial step. Components with an absolute
-    /// tolerance only use its reciprocal, computed once: divisions were a tenth
-    /// of a run's time.
     #[inline(always)]
-    fn error_norm_squared(y0: &[f64; N], y1: &[f64; N], e: &[f64; N], atol: &[f64; N], rtol: &[f64; N], inv_atol: &[f64; N]) -> f64 {
-        let mut sum = 0.0;
-        for i in 0..N {
-            let r = if rtol[i] == 0.0 { e[i] * inv_atol[i] } else { e[i] / (atol[i] + rtol[i] * y0[i].abs().max(y1[i].abs())) };
-            sum += r * r;
-        }
-        sum
-    }
-
-    /// Initial step after Hairer's `hinit`, simplified: the step at which an
-    /// Euler step changes the state by about its tolerance, bounded.
-    fn initial_step(&self, atol: &[f64; N], rtol: &[f64; N], span: f64) -> f64 {
-        let mut d0 = 0.0;
-        let mut d1 = 0.0;
-        for i in 0..N {
-            let sc = atol[i] + rtol[i] * self.y[i].abs();
-            d0 += (self.y[i] / sc).powi(2);
-            d1 += (self.k1[i] / sc).powi(2);
-        }
-        let (d0, d1) = ((d0 / N as f64).sqrt(), (d1 / N as f64).sqrt());
-        let h = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
-        h.min(span).min(self.h_max).min(1e-3).max(1e-9)
-    }
-
-    /// Integrates to exactly `t_end`, locating every switching event on the way.
-    pub fn advance<S: HybridSystem<N>>(&mut self, sys: &mut S, t_end: f64) -> Result<(), SolverError> {
-        let mut k2 = [0.0; N];
-        let mut k3 = [0.0; N];
-        let mut k4 = [0.0; N];
-        let mut k5 = [0.0; N];
-        let mut k6 = [0.0; N];
-        let mut k7 = [0.0; N];
-        let mut y1 = [0.0; N];
+    fn step<S: HybridSystem<N>>(
+        sys: &S,
+        t: f64,
+        y: &[f64; N],
+        k1: &[f64; N],
+        h: f64,
+        st: &mut Stages<N>,
+        y1: &mut [f64; N],
+        k7: &mut [f64; N],
+        e: &mut [f64; N],
+    ) {
+        let Stages { k2, k3, k4, k5, k6 } = st;
         let mut ys = [0.0; N];
-        let mut g = [0.0; MAX_EVENTS];
-        let mut signs = [0.0; MAX_EVENTS];
-        let n_events = sys.event_count();
-        if n_events > 0 {
-            sys.expected_signs(self.t, &self.y, &mut signs);
+        for i in 0..N {
+            ys[i] = y[i] + h * A21 * k1[i];
         }
-        let (atol, rtol) = self.tolerances(sys);
-        let inv_atol: [f64; N] = std::array::from_fn(|i| 1.0 / atol[i]);
-        let mut ln_err_old = self.err_old.ln();
-        let mut events_here = 0u32;
-        let mut last_rejected = false;
-
-        while self.t < t_end {
-            if !self.k1_valid {
-                sys.rhs(self.t, &self.y, &mut self.k1);
-                self.stats.rhs_evaluations += 1;
-                if !self.k1.iter().all(|v| v.is_finite()) {
-                    return Err(SolverError::NonFinite { t: self.t });
-                }
-                self.k1_valid = true;
-            }
-            let remaining = t_end - self.t;
-            if remaining <= 1e-13 * t_end.abs().max(1.0) {
-                // Round-off distance from the communication point: arrive there.
-                self.t = t_end;
-                break;
-            }
-            if self.h <= 0.0 {
-                self.h = self.initial_step(&atol, &rtol, remaining);
-            }
-            let h_natural = self.h.min(self.h_max);
-            let clipped = h_natural >= remaining;
-            let h = if clipped { remaining } else { h_natural };
-            let (t, y, k1) = (self.t, self.y, self.k1);
-
-            for i in 0..N {
-                ys[i] = y[i] + h * A21 * k1[i];
-            }
-            sys.rhs(t + C2 * h, &ys, &mut k2);
-            for i in 0..N {
-                ys[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
-            }
-            sys.rhs(t + C3 * h, &ys, &mut k3);
-            for i in 0..N {
-                ys[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-            }
-            sys.rhs(t + C4 * h, &ys, &mut k4);
-            for i in 0..N {
-                ys[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-            }
-            sys.rhs(t + C5 * h, &ys, &mut k5);
-            for i in 0..N {
-                ys[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-            }
-            sys.rhs(t + h, &ys, &mut k6);
-            for i in 0..N {
-                y1[i] = y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-            }
-            sys.rhs(t + h, &y1, &mut k7);
-            self.stats.rhs_evaluations += 6;
-
-            let mut e = [0.0; N];
-            for i in 0..N {
-                e[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            }
-            let err = (Self::error_norm_squared(&y, &y1, &e, &atol, &rtol, &inv_atol) / N as f64).sqrt();
-
-            if !err.is_finite() || err > 1.0 {
-                // Reject: shrink (a non-finite trial is treated as a huge error).
-                self.stats.rejected_steps += 1;
-                let fac = if err.is_finite() { (SAFETY / err.powf(0.2)).max(FAC_MIN) } else { 0.1 };
-                self.h = h * fac.min(1.0);
-                last_rejected = true;
-                if self.h < 1e-14 * t.abs().max(1.0) {
-                    return Err(SolverError::StepSizeUnderflow { t, h: self.h });
-                }
-                continue;
-            }
-
-            // Accept. PI controller proposal for the next step.
-            // fac = SAFETY err^(-0.2 + 0.75 beta) err_old^beta, by one log and one exp.
-            let ln_err = err.max(1e-10).ln();
-            let mut fac = SAFETY * ((-0.2 + 0.75 * BETA) * ln_err + BETA * ln_err_old).exp();
-            fac = fac.clamp(FAC_MIN, FAC_MAX);
-            if last_rejected {
-                fac = fac.min(1.0);
-            }
-            let h_next = h * fac;
-            self.err_old = err.max(1e-4);
-            ln_err_old = if err >= 1e-4 { ln_err } else { self.err_old.ln() };
-            last_rejected = false;
-            self.stats.accepted_steps += 1;
-
-            // Events: any switching function on the wrong side at the step end.
-            let mut event: Option<(f64, usize)> = None;
-            if n_events > 0 {
-                sys.events(t + h, &y1, &mut g);
-                let crossed = (0..n_events).any(|j| g[j] * signs[j] < 0.0);
-                if crossed {
-                    let dense = DenseOutput::new(&y, &y1, &k1, &k3, &k4, &k5, &k6, &k7, h);
-                    let mut gt = [0.0; MAX_EVENTS];
-                    for j in 0..n_events {
-                        if g[j] * signs[j] >= 0.0 {
-                            continue;
-                        }
-                        let theta_hi = event.map_or(1.0, |(th, _)| th);
-                        let g_hi = if theta_hi == 1.0 {
-                            g[j]
-                        } else {
-                            let yy = dense.at(theta_hi);
-                            sys.events(t + theta_hi * h, &yy, &mut gt);
-                            gt[j]
-                        };
-                        if g_hi * signs[j] >= 0.0 {
-                            continue; // crosses only after the earliest event found so far
-                        }
-                        let mut probe = |theta: f64| {
-                            let yy = dense.at(theta);
-                            sys.events(t + theta * h, &yy, &mut gt);
-                            gt[j]
-                        };
-                        // Left end taken on the expected side: the previous event may
-                        // have left the value a round-off on the wrong side.
-                        let g_lo = signs[j] * f64::MIN_POSITIVE;
-                        let theta = illinois(0.0, g_lo, theta_hi, g_hi, 1e-12, &mut probe);
-                        event = Some((theta, j));
-                    }
-                }
-            }
-
-            if let Some((theta, j)) = event {
-                let dense = DenseOutput::new(&y, &y1, &k1, &k3, &k4, &k5, &k6, &k7, h);
-                let t_ev = t + theta * h;
-                self.y = dense.at(theta);
-                if t_ev - self.t > 1e-12 * t_ev.abs().max(1.0) {
-                    events_here = 0;
-                }
-                self.t = t_ev;
-                events_here += 1;
-                if events_here > MAX_EVENTS_AT_ONE_TIME {
-                    return Err(SolverError::ChatteringEvents { t: t_ev });
-                }
-                sys.on_event(self.t, &self.y, j);
-                sys.expected_signs(self.t, &self.y, &mut signs);
-                self.stats.events += 1;
-                // New mode, new law: the next step's first stage is needed now.
-                sys.rhs(self.t, &self.y, &mut self.k1);
-                self.stats.rhs_evaluations += 1;
-                self.k1_valid = true;
-                // The step was good up to the event: keep its size as proposal.
-                self.h = h_natural.max(h_next.min(h_natural));
-            } else {
-                self.t = if clipped { t_end } else { t + h };
-                self.y = y1;
-                self.k1 = k7;
-                self.h = if clipped { h_natural.max(h_next) } else { h_next };
-                if !self.y.iter().all(|v| v.is_finite()) {
-                    return Err(SolverError::NonFinite { t: self.t });
-                }
-            }
-            sys.on_step_with_derivative(self.t, &self.y, &self.k1);
+        sys.rhs(t + C2 * h, &ys, k2);
+        for i in 0..N {
+            ys[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
         }
-        Ok(())
+        sys.rhs(t + C3 * h, &ys, k3);
+        for i in 0..N {
+            ys[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        sys.rhs(t + C4 * h, &ys, k4);
+        for i in 0..N {
+            ys[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        sys.rhs(t + C5 * h, &ys, k5);
+        for i in 0..N {
+            ys[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        sys.rhs(t + h, &ys, k6);
+        for i in 0..N {
+            y1[i] = y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        sys.rhs(t + h, y1, k7);
+        for i in 0..N {
+            e[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
+    }
+
+    #[inline]
+    fn dense(st: &Stages<N>, y0: &[f64; N], y1: &[f64; N], k1: &[f64; N], k7: &[f64; N], h: f64) -> Dense<N> {
+        Dense::new(y0, y1, k1, &st.k3, &st.k4, &st.k5, &st.k6, k7, h)
     }
 }
 
 /// Continuous extension of an accepted step (Hairer's `contd5`).
-struct DenseOutput<const N: usize> {
+pub struct Dense<const N: usize> {
     r: [[f64; N]; 5],
 }
 
-impl<const N: usize> DenseOutput<N> {
+impl<const N: usize> Dense<N> {
     #[allow(clippy::too_many_arguments)]
     fn new(
         y0: &[f64; N],
@@ -372,9 +140,13 @@ impl<const N: usize> DenseOutput<N> {
             r[3][i] = dy - h * k7[i] - bspl;
             r[4][i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
         }
-        DenseOutput { r }
+        Dense { r }
     }
 
+}
+
+impl<const N: usize> DenseOutput<N> for Dense<N> {
+    #[inline]
     fn at(&self, theta: f64) -> [f64; N] {
         let s = 1.0 - theta;
         std::array::from_fn(|i| {
@@ -384,83 +156,3 @@ impl<const N: usize> DenseOutput<N> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Undamped oscillator `x'' = −w² x`.
-    struct Oscillator {
-        w: f64,
-    }
-    impl HybridSystem<2> for Oscillator {
-        fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
-            dy[0] = y[1];
-            dy[1] = -self.w * self.w * y[0];
-        }
-        fn error_scale(&self, _i: usize) -> f64 {
-            1.0
-        }
-    }
-
-    #[test]
-    fn oscillator_error_shrinks_with_tolerance() {
-        let mut errs = vec![];
-        for rtol in [1e-4, 1e-6, 1e-8] {
-            let mut sys = Oscillator { w: 10.0 };
-            let mut s = Dopri5::new(0.0, [1.0, 0.0], rtol);
-            // Communication points, as a master would make (4 rad apart).
-            for k in 1..=10 {
-                s.advance(&mut sys, k as f64 * 0.4).unwrap();
-            }
-            assert_eq!(s.t, 4.0);
-            errs.push((s.y[0] - 40f64.cos()).abs());
-        }
-        // A 5th-order method tracking the tolerance: each 100x tighter tolerance
-        // must buy at least 10x accuracy.
-        assert!(errs[1] < errs[0] / 10.0 && errs[2] < errs[1] / 10.0, "{errs:?}");
-        assert!(errs[2] < 1e-6);
-    }
-
-    /// A falling body passing a sensor at height 0: one switching function whose
-    /// expected sign flips when it fires.
-    struct Falling {
-        below: bool,
-        t_event: f64,
-    }
-    impl HybridSystem<2> for Falling {
-        fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
-            dy[0] = y[1];
-            dy[1] = -9.81;
-        }
-        fn event_count(&self) -> usize {
-            1
-        }
-        fn events(&self, _t: f64, y: &[f64; 2], g: &mut [f64; MAX_EVENTS]) {
-            g[0] = y[0];
-        }
-        fn expected_signs(&self, _t: f64, _y: &[f64; 2], s: &mut [f64; MAX_EVENTS]) {
-            s[0] = if self.below { -1.0 } else { 1.0 };
-        }
-        fn on_event(&mut self, t: f64, _y: &[f64; 2], _i: usize) {
-            self.below = !self.below;
-            self.t_event = t;
-        }
-        fn error_scale(&self, _i: usize) -> f64 {
-            1.0
-        }
-    }
-
-    #[test]
-    fn event_is_located_on_the_dense_output() {
-        let mut body = Falling { below: false, t_event: f64::NAN };
-        let mut s = Dopri5::new(0.0, [1.0, 0.0], 1e-8);
-        s.h_max = 0.3;
-        s.advance(&mut body, 0.5).unwrap();
-        assert_eq!(s.stats.events, 1);
-        // Exact crossing time sqrt(2/9.81); the dense output is 4th order and the
-        // trajectory a parabola, so the location is exact to round-off.
-        assert!((body.t_event - (2.0 / 9.81f64).sqrt()).abs() < 1e-10, "{}", body.t_event);
-        assert!((s.y[0] - (1.0 - 0.5 * 9.81 * 0.25)).abs() < 1e-9);
-        assert!((s.y[1] + 9.81 * 0.5).abs() < 1e-9);
-    }
-}

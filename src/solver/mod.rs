@@ -1,11 +1,14 @@
-//! Adaptive explicit integration of hybrid ODE systems: Dormand–Prince 5(4) with
-//! dense output, PI step-size control and located switching events.
+//! Adaptive explicit integration of hybrid ODE systems: embedded Runge–Kutta
+//! pairs (RK4(3), Dormand–Prince 5(4)) with dense output, PI step-size control
+//! and located switching events.
 
 pub mod dopri5;
+pub mod integrator;
 pub mod rk4;
+pub mod rk43;
 pub mod roots;
 
-pub use dopri5::{Dopri5, SolverError, Stats};
+pub use integrator::{Integrator, Method, SolverError, Stats};
 
 /// Upper bound on the number of switching functions a system may have.
 pub const MAX_EVENTS: usize = 16;
