@@ -1,7 +1,9 @@
 //! `cargo xtask bench [--reps N]`: speed and accuracy of the packaged FMU run
 //! through its C ABI on the paper's tip-in and tip-out (torque shape B), with
-//! the costs that explain it (right-hand side, DoStep overhead) and two
-//! baselines: fixed-step RK4 at equal accuracy, and the smoothed contact model.
+//! the costs that explain it (right-hand side, DoStep overhead) and three
+//! baselines: fixed-step RK4 at equal accuracy, the smoothed contact model, and
+//! the Dormand–Prince 5(4) method at the same tolerance. The reference
+//! solution is DOPRI5 at a tolerance of 1e-10.
 //! Prints a table and writes `target/bench/bench.json`.
 //!
 //! Timed runs read no outputs; accuracy comes from separate, identical runs
@@ -15,6 +17,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use driveline_clunk::model::driveline::{N_STATES, SPEED};
+use driveline_clunk::model::params::Method;
 use driveline_clunk::model::{ContactModel, Driveline, Inputs, Modes, Params};
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
 use driveline_clunk::simulation::{Plant, Simulation};
@@ -188,10 +191,13 @@ struct Accuracy {
 struct AbiConfig {
     contact: ContactModel,
     tolerance: Option<f64>,
+    /// `solver.method`, when not the default.
+    method: Option<Method>,
 }
 
-const EXACT: AbiConfig = AbiConfig { contact: ContactModel::Exact, tolerance: None };
-const SMOOTHED: AbiConfig = AbiConfig { contact: ContactModel::Smoothed, tolerance: None };
+const EXACT: AbiConfig = AbiConfig { contact: ContactModel::Exact, tolerance: None, method: None };
+const SMOOTHED: AbiConfig = AbiConfig { contact: ContactModel::Smoothed, tolerance: None, method: None };
+const DOPRI5: AbiConfig = AbiConfig { method: Some(Method::Dopri5), ..EXACT };
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct Counts {
@@ -218,6 +224,9 @@ fn initialised<'a>(fmu: &'a Fmu, ev: &TorqueEvent, cfg: AbiConfig) -> Result<Ins
     inst.set_integers(&[fmu.vr("contact.model")?], &[cfg.contact as i32])?;
     if let Some(tol) = cfg.tolerance {
         inst.set_reals(&[fmu.vr("solver.tolerance")?], &[tol])?;
+    }
+    if let Some(method) = cfg.method {
+        inst.set_integers(&[fmu.vr("solver.method")?], &[method as i32])?;
     }
     inst.enter_initialization()?;
     inst.set_reals(&[fmu.vr("engineTorque")?], &[ev.torque(0.0).0])?;
@@ -439,6 +448,20 @@ impl States {
         })
     }
 
+    /// As `rhs_cost`, with each call's state depending on the previous call's
+    /// derivative (times a zero the compiler cannot see), as every stage's does
+    /// in the integrator: the calls cannot overlap in the processor, so this is
+    /// the latency a run pays per call rather than the throughput of
+    /// independent calls. It includes one multiply-add per state component.
+    fn rhs_chained_cost(&self) -> Times {
+        let mut dy = [0.0; N_STATES];
+        let zero = black_box(0.0);
+        per_call(&self.samples, |s| {
+            let y: [f64; N_STATES] = std::array::from_fn(|i| s.y[i] + zero * dy[i]);
+            self.driveline.derivatives(s.t, &y, &s.modes, &s.inputs, &mut dy);
+        })
+    }
+
     fn switching_cost(&self) -> Times {
         let mut g = [0.0; MAX_EVENTS];
         per_call(&self.samples, |s| {
@@ -510,6 +533,9 @@ struct ScenarioResult {
     rhs_smoothed: Vec<Times>,
     /// Per repetition: right-hand sides × their cost / run time.
     share_wall: Summary,
+    /// Right-hand side timed as a dependent chain, and the run's share in it.
+    rhs_chained: Vec<Times>,
+    chained_share_wall: Summary,
     share_cpu: Summary,
     smoothed_share_cpu: Summary,
     /// From the paired runs, per communication step [s] (sums of step medians).
@@ -523,6 +549,10 @@ struct ScenarioResult {
     library_wall: Summary,
     library_cpu: Summary,
     library_stats: Stats,
+    dopri5_wall: Summary,
+    dopri5_cpu: Summary,
+    dopri5_counts: Counts,
+    dopri5_accuracy: Accuracy,
     smoothed_wall: Summary,
     smoothed_cpu: Summary,
     smoothed_counts: Counts,
@@ -535,7 +565,9 @@ struct ScenarioResult {
 
 fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoothed: &States) -> Result<ScenarioResult, String> {
     let p_exact = params(ContactModel::Exact);
-    let tight = |cfg: AbiConfig| AbiConfig { tolerance: Some(REFERENCE_TOLERANCE), ..cfg };
+    // The 5th-order method for the reference: fewer steps at 1e-10, and a
+    // different method from the default one it judges.
+    let tight = |cfg: AbiConfig| AbiConfig { tolerance: Some(REFERENCE_TOLERANCE), method: Some(Method::Dopri5), ..cfg };
 
     // Accuracy runs, which also warm up.
     let clock = Clock::start();
@@ -549,12 +581,16 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
     // from its model error.
     let smoothed_reference = abi_run(fmu, ev, tight(SMOOTHED), true)?;
     let smoothed_vs_own_reference = smoothed_recorded.trace.accuracy(&smoothed_reference.trace, ev);
+    let dopri5_recorded = abi_run(fmu, ev, DOPRI5, true)?;
+    let dopri5_accuracy = dopri5_recorded.trace.accuracy(&reference.trace, ev);
     library_run(&p_exact, ev)?;
     paired_run(fmu, ev)?;
 
     // Interleaved repetitions, so slow drifts of the machine hit all alike.
     let (mut wall, mut cpu, mut lib_wall, mut lib_cpu, mut sm_wall, mut sm_cpu) = (vec![], vec![], vec![], vec![], vec![], vec![]);
     let (mut paired, mut overhead_cpu) = (vec![], vec![]);
+    let (mut dp_wall, mut dp_cpu) = (vec![], vec![]);
+    let (mut rhs_chained, mut chained_share_wall) = (vec![], vec![]);
     let (mut rhs_exact, mut rhs_smoothed, mut share_wall, mut share_cpu, mut smoothed_share_cpu) = (vec![], vec![], vec![], vec![], vec![]);
     let mut same_work = true;
     let mut library_stats = Stats::default();
@@ -570,6 +606,9 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
         share_wall.push(r.counts.rhs as f64 * c.wall * 1e-9 / r.times.wall);
         share_cpu.push(r.counts.rhs as f64 * c.cpu * 1e-9 / r.times.cpu);
         rhs_exact.push(c);
+        let c = exact.rhs_chained_cost();
+        chained_share_wall.push(r.counts.rhs as f64 * c.wall * 1e-9 / r.times.wall);
+        rhs_chained.push(c);
         let (t, s) = library_run(&p_exact, ev)?;
         lib_wall.push(t.wall);
         lib_cpu.push(t.cpu);
@@ -584,6 +623,9 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
         let c = smoothed.rhs_cost();
         smoothed_share_cpu.push(s.counts.rhs as f64 * c.cpu * 1e-9 / s.times.cpu);
         rhs_smoothed.push(c);
+        let d = abi_run(fmu, ev, DOPRI5, false)?;
+        dp_wall.push(d.times.wall);
+        dp_cpu.push(d.times.cpu);
     }
 
     // RK4: every step size of the list, then the largest from which on every
@@ -628,6 +670,8 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
         rhs_exact,
         rhs_smoothed,
         share_wall: summary(share_wall),
+        rhs_chained,
+        chained_share_wall: summary(chained_share_wall),
         share_cpu: summary(share_cpu),
         smoothed_share_cpu: summary(smoothed_share_cpu),
         setters: step_median_sum(&paired, |p, k| p.setters[k]) / n,
@@ -645,6 +689,10 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
         smoothed_accuracy,
         smoothed_reference_counts: smoothed_reference.counts,
         smoothed_vs_own_reference,
+        dopri5_wall: summary(dp_wall),
+        dopri5_cpu: summary(dp_cpu),
+        dopri5_counts: dopri5_recorded.counts,
+        dopri5_accuracy,
         rk4_search,
         rk4,
     })
@@ -809,7 +857,7 @@ fn report(b: &Bench) -> String {
     );
     let _ = writeln!(t.text, "times: medians of {} repetitions; wall clock unless marked CPU (thread CPU time, which excludes waiting for a CPU)", b.reps);
 
-    t.header("exact contact model, default tolerance", rs);
+    t.header("exact contact model, default method RK4(3) and tolerance", rs);
     t.row("wall time per run (setters + DoStep loop)", "ms", rs.iter().map(|r| g(r.wall.median * 1e3)));
     t.row("  half min-max range / median", "%", rs.iter().map(|r| g(100.0 * spread(&r.wall))));
     t.row("CPU time per run", "ms", rs.iter().map(|r| g(r.cpu.median * 1e3)));
@@ -829,8 +877,12 @@ fn report(b: &Bench) -> String {
     }));
     t.row("share of run time in right-hand sides, wall", "%", rs.iter().map(|r| g(100.0 * r.share_wall.median)));
     t.row("  same from CPU times", "%", rs.iter().map(|r| g(100.0 * r.share_cpu.median)));
+    t.row("  run time / time in right-hand sides", "x", rs.iter().map(|r| g(1.0 / r.share_wall.median)));
+    t.row("cost of one right-hand side, dependent calls", "ns", rs.iter().map(|r| g(cost(&r.rhs_chained).wall.median)));
+    t.row("  share of run time, right-hand sides so timed", "%", rs.iter().map(|r| g(100.0 * r.chained_share_wall.median)));
+    t.row("  run time / time in right-hand sides so timed", "x", rs.iter().map(|r| g(1.0 / r.chained_share_wall.median)));
     t.row("peak torque.finalDrive (max tip-in, min tip-out)", "N.m", rs.iter().map(|r| format!("{:.3}", r.accuracy.peak)));
-    t.row("  reference: tolerance 1e-10", "N.m", rs.iter().map(|r| format!("{:.3}", r.reference_peak)));
+    t.row("  reference: DOPRI5, tolerance 1e-10", "N.m", rs.iter().map(|r| format!("{:.3}", r.reference_peak)));
     t.row("  relative error", "", rs.iter().map(|r| g(r.accuracy.peak_rel_error)));
     t.row("max |speed.differential - ref.| in 50 ms after", "rad/s", rs.iter().map(|r| g(r.accuracy.speed_max_diff)));
     t.row("reference run: wall time, outputs read", "ms", rs.iter().map(|r| g(r.reference_wall * 1e3)));
@@ -871,6 +923,14 @@ fn report(b: &Bench) -> String {
     t.row("  peak error vs smoothed at 1e-10", "", rs.iter().map(|r| g(r.smoothed_vs_own_reference.peak_rel_error)));
     t.row("  speed diff vs smoothed at 1e-10", "rad/s", rs.iter().map(|r| g(r.smoothed_vs_own_reference.speed_max_diff)));
     t.row("  smoothed at 1e-10: steps / right-hand sides", "", rs.iter().map(|r| format!("{} / {}", r.smoothed_reference_counts.steps, r.smoothed_reference_counts.rhs)));
+
+    t.header("baseline (c): Dormand-Prince 5(4) (solver.method = 1), default tolerance, via the ABI", rs);
+    t.row("wall time per run", "ms", rs.iter().map(|r| g(r.dopri5_wall.median * 1e3)));
+    t.row("DOPRI5 / RK4(3), wall", "x", rs.iter().map(|r| g(r.dopri5_wall.median / r.wall.median)));
+    t.row("DOPRI5 / RK4(3), CPU", "x", rs.iter().map(|r| g(r.dopri5_cpu.median / r.cpu.median)));
+    t.row("internal steps / right-hand sides", "", rs.iter().map(|r| format!("{} / {}", r.dopri5_counts.steps, r.dopri5_counts.rhs)));
+    t.row("peak torque.finalDrive, relative error", "", rs.iter().map(|r| g(r.dopri5_accuracy.peak_rel_error)));
+    t.row("max |speed.differential - ref.|, 50 ms", "rad/s", rs.iter().map(|r| g(r.dopri5_accuracy.speed_max_diff)));
 
     let _ = writeln!(
         t.text,
@@ -1058,6 +1118,8 @@ fn json_scenario(r: &ScenarioResult) -> J {
                 ("rejected_steps", J::Int(r.library_stats.rejected_steps as i64)),
                 ("rhs_cost", jcost(&cost(&r.rhs_exact))),
                 ("rhs_share_wall", js(&r.share_wall, 1.0)),
+                ("rhs_cost_dependent_calls", jcost(&cost(&r.rhs_chained))),
+                ("rhs_share_wall_dependent_calls", js(&r.chained_share_wall, 1.0)),
                 ("rhs_share_cpu", js(&r.share_cpu, 1.0)),
                 ("accuracy", ja(&r.accuracy)),
             ]),
@@ -1091,6 +1153,17 @@ fn json_scenario(r: &ScenarioResult) -> J {
                 ("model", J::Str("exact contact model; modes updated at step ends by the model's switching logic, no event location".into())),
                 ("search", J::Arr(search)),
                 ("chosen", rk4),
+            ]),
+        ),
+        (
+            "dopri5_abi",
+            J::Obj(vec![
+                ("wall_ms_per_run", js(&r.dopri5_wall, 1e3)),
+                ("cpu_ms_per_run", js(&r.dopri5_cpu, 1e3)),
+                ("wall_ratio_vs_default", J::Num(r.dopri5_wall.median / r.wall.median)),
+                ("cpu_ratio_vs_default", J::Num(r.dopri5_cpu.median / r.cpu.median)),
+                ("counts", jc(&r.dopri5_counts)),
+                ("accuracy_vs_reference", ja(&r.dopri5_accuracy)),
             ]),
         ),
         (
