@@ -64,6 +64,11 @@ impl HybridSystem<N_STATES> for Plant {
         self.driveline.switching(t, y, &self.modes, &self.inputs, g);
     }
 
+    #[inline]
+    fn rhs_and_events(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
+        self.driveline.derivatives_and_switching(t, y, &self.modes, &self.inputs, dy, g);
+    }
+
     fn expected_signs(&self, _t: f64, _y: &[f64; N_STATES], s: &mut [f64; MAX_EVENTS]) {
         self.driveline.expected_signs(&self.modes, s);
     }

@@ -452,6 +452,23 @@ impl Driveline {
     pub const EVENT_COUNT: usize = 13;
 
     pub fn switching(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs, g: &mut [f64]) {
+        self.switching_with(y, modes, g, || self.stick_demand(t, y, modes, inputs).0);
+    }
+
+    /// Derivatives and switching functions at one point, from one evaluation of
+    /// the loads: when the clutch sticks, the friction the derivatives need is
+    /// the demand its switching functions compare with the capacity.
+    pub fn derivatives_and_switching(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs, dy: &mut [f64; N_STATES], g: &mut [f64]) {
+        let loads = self.evaluate(t, y, modes, inputs);
+        dy[..6].copy_from_slice(&loads.rates);
+        dy[SPEED..].copy_from_slice(&loads.accel);
+        self.switching_with(y, modes, g, || loads.clutch_friction);
+    }
+
+    /// The switching functions, with `stick_demand` giving the friction needed
+    /// to stick (called only when the clutch sticks).
+    #[inline(always)]
+    fn switching_with(&self, y: &[f64; N_STATES], modes: &Modes, g: &mut [f64], stick_demand: impl FnOnce() -> f64) {
         for l in 0..4 {
             let lash = &self.lashes[l];
             if lash.half_play == 0.0 {
@@ -478,7 +495,7 @@ impl Driveline {
                 g[12] = 1.0;
             }
             Friction::Stick => {
-                let (demand, capacity) = self.stick_demand(t, y, modes, inputs);
+                let (demand, capacity) = (stick_demand(), 0.5 * self.clutch.hysteresis_in(modes.stage));
                 g[11] = capacity - demand;
                 g[12] = capacity + demand;
             }

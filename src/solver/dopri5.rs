@@ -1,7 +1,7 @@
 //! Dormand–Prince 5(4) (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.5):
 //! seven stages with FSAL, the 4th-order continuous extension.
 
-use super::HybridSystem;
+use super::{HybridSystem, MAX_EVENTS};
 use super::integrator::{DenseOutput, Scheme};
 
 const C2: f64 = 1.0 / 5.0;
@@ -74,6 +74,7 @@ impl<const N: usize> Scheme<N> for Dopri5 {
         y1: &mut [f64; N],
         k7: &mut [f64; N],
         e: &mut [f64; N],
+        events: Option<&mut [f64; MAX_EVENTS]>,
     ) {
         let Stages { k2, k3, k4, k5, k6 } = st;
         let mut ys = [0.0; N];
@@ -100,7 +101,10 @@ impl<const N: usize> Scheme<N> for Dopri5 {
         for i in 0..N {
             y1[i] = y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        sys.rhs(t + h, y1, k7);
+        match events {
+            Some(g) => sys.rhs_and_events(t + h, y1, k7, g),
+            None => sys.rhs(t + h, y1, k7),
+        }
         for i in 0..N {
             e[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         }

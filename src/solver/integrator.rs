@@ -33,7 +33,8 @@ pub trait Scheme<const N: usize> {
     type Dense: DenseOutput<N>;
     fn stages() -> Self::Stages;
     /// A trial step of size `h` from `(t, y)` with `k1 = f(t, y)`: the solution
-    /// `y1`, the derivative there `k_end`, and the error estimate `e`.
+    /// `y1`, the derivative there `k_end`, the error estimate `e`, and with
+    /// `events` the switching functions at the step end.
     #[allow(clippy::too_many_arguments)]
     fn step<S: HybridSystem<N>>(
         sys: &S,
@@ -45,6 +46,7 @@ pub trait Scheme<const N: usize> {
         y1: &mut [f64; N],
         k_end: &mut [f64; N],
         e: &mut [f64; N],
+        events: Option<&mut [f64; MAX_EVENTS]>,
     );
     /// Continuous extension of an accepted step.
     fn dense(stages: &Self::Stages, y0: &[f64; N], y1: &[f64; N], k1: &[f64; N], k_end: &[f64; N], h: f64) -> Self::Dense;
@@ -232,7 +234,9 @@ impl<const N: usize> Integrator<N> {
             let h = if clipped { remaining } else { h_natural };
             let (t, y, k1) = (self.t, self.y, self.k1);
 
-            M::step(sys, t, &y, &k1, h, &mut stages, &mut y1, &mut k_end, &mut e);
+            // The switching functions at the step end come with its derivative.
+            let events_at_end = if n_events > 0 { Some(&mut g) } else { None };
+            M::step(sys, t, &y, &k1, h, &mut stages, &mut y1, &mut k_end, &mut e, events_at_end);
             self.stats.rhs_evaluations += M::NEW_STAGES;
             let err = (Self::error_norm_squared(&y, &y1, &e, &atol, &rtol, &inv_atol) / N as f64).sqrt();
 
@@ -265,7 +269,6 @@ impl<const N: usize> Integrator<N> {
             // Events: any switching function on the wrong side at the step end.
             let mut event: Option<(f64, usize)> = None;
             if n_events > 0 {
-                sys.events(t + h, &y1, &mut g);
                 let crossed = (0..n_events).any(|j| g[j] * signs[j] < 0.0);
                 if crossed {
                     let dense = M::dense(&stages, &y, &y1, &k1, &k_end, h);

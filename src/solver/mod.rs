@@ -31,6 +31,13 @@ pub trait HybridSystem<const N: usize> {
     /// A crossing is a step end where the value has the other sign.
     fn expected_signs(&self, _t: f64, _y: &[f64; N], _s: &mut [f64; MAX_EVENTS]) {}
 
+    /// `rhs` and `events` at the same point; a system that shares work
+    /// between them overrides this (the integrator calls it at step ends).
+    fn rhs_and_events(&self, t: f64, y: &[f64; N], dy: &mut [f64; N], g: &mut [f64; MAX_EVENTS]) {
+        self.rhs(t, y, dy);
+        self.events(t, y, g);
+    }
+
     /// The switching function `index` crossed at `(t, y)`: update the mode.
     fn on_event(&mut self, _t: f64, _y: &[f64; N], _index: usize) {}
 

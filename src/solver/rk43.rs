@@ -6,7 +6,7 @@
 //! where the stiffest mode bounds the step it needs 0.55 times the
 //! right-hand sides.
 
-use super::HybridSystem;
+use super::{HybridSystem, MAX_EVENTS};
 use super::integrator::{DenseOutput, Scheme};
 
 /// The RK4(3) pair.
@@ -40,6 +40,7 @@ impl<const N: usize> Scheme<N> for Rk43 {
         y1: &mut [f64; N],
         k5: &mut [f64; N],
         e: &mut [f64; N],
+        events: Option<&mut [f64; MAX_EVENTS]>,
     ) {
         let Stages { k2, k3, k4 } = st;
         let half = 0.5 * h;
@@ -60,7 +61,10 @@ impl<const N: usize> Scheme<N> for Rk43 {
         for i in 0..N {
             y1[i] = y[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
-        sys.rhs(t + h, y1, k5);
+        match events {
+            Some(g) => sys.rhs_and_events(t + h, y1, k5, g),
+            None => sys.rhs(t + h, y1, k5),
+        }
         for i in 0..N {
             e[i] = sixth * (k4[i] - k5[i]);
         }
