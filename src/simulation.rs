@@ -6,6 +6,7 @@ use crate::model::driveline::{Friction, N_STATES, SPEED};
 use crate::model::lash::Contact;
 use crate::metrics::ClunkMetrics;
 use crate::model::driveline::FINAL_DRIVE;
+use crate::model::params::DampingModel;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
 use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, SolverError, Stats};
 
@@ -114,6 +115,23 @@ impl HybridSystem<N_STATES> for Plant {
     }
 }
 
+/// Largest step the explicit method takes: 97 % of its stability limit on the
+/// stiffest mode of the linearised driveline (every contact closed, the
+/// stiffest clutch stage), which has the modal damping ratio. The error
+/// controller would find that limit by itself, by overshooting it and
+/// rejecting the step about one time in twelve. Not set for element dampers,
+/// whose modes' damping is not the parameter's.
+fn stability_step_limit(params: &Params) -> f64 {
+    if params.damping_model != DampingModel::ModalConstant {
+        return f64::INFINITY;
+    }
+    let stiffest_clutch = params.clutch_k11.max(params.clutch_k12).max(params.clutch_k21).max(params.clutch_k22);
+    let stiffest = Params { clutch_k21: stiffest_clutch, ..params.clone() };
+    let omega_max = crate::linear::modes(&stiffest).omega[6];
+    let limit = 0.97 * params.solver_method.stability_radius(params.damping_ratio) / omega_max;
+    if limit.is_finite() && limit > 0.0 { limit } else { f64::INFINITY }
+}
+
 #[derive(Clone, Debug)]
 pub struct Simulation {
     pub plant: Plant,
@@ -192,7 +210,8 @@ impl Simulation {
         let last_contacts = driveline.contacts(&y0, &modes);
         let metrics = ClunkMetrics::new(params.clunk_window_start, params.clunk_impact_window);
         let plant = Plant::assemble(driveline, params, modes, inputs, ImpactCounts::default(), metrics, last_contacts);
-        let solver = Integrator::new(params.solver_method, t0, y0, params.tolerance);
+        let mut solver = Integrator::new(params.solver_method, t0, y0, params.tolerance);
+        solver.h_max = stability_step_limit(params);
         Simulation { plant, solver }
     }
 
@@ -293,7 +312,8 @@ impl Simulation {
     pub fn restore(params: &Params, s: &SimulationState) -> Self {
         let driveline = Driveline::new(params);
         let plant = Plant::assemble(driveline, params, s.modes, s.inputs, s.impacts, s.metrics, s.last_contacts);
-        let solver = Integrator::from_parts(params.solver_method, s.t, s.y, s.k1, s.h, s.err_old, params.tolerance, s.stats);
+        let mut solver = Integrator::from_parts(params.solver_method, s.t, s.y, s.k1, s.h, s.err_old, params.tolerance, s.stats);
+        solver.h_max = stability_step_limit(params);
         Simulation { plant, solver }
     }
 

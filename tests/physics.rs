@@ -202,8 +202,43 @@ fn hysteresis_does_not_collapse_the_step_size() {
     let (sim, trace) = run(&p, &tip_in_b(), 1e-3, EVENT_START + 0.5);
     assert!(trace.iter().any(|o| o.clutch_sticking) && trace.iter().any(|o| !o.clutch_sticking));
     let stats = sim.stats();
-    // 0.55 s with modes up to ~2.3 kHz: DOPRI5 needs a few thousand steps; a
-    // friction law integrated through its stiff region would need ~10^5.
+    // 0.55 s with modes up to ~4.7 kHz: the integrator needs about ten thousand
+    // steps; a friction law integrated through its stiff region would need ~10^5.
     assert!(stats.accepted_steps < 20_000, "{stats:?}");
     assert!(stats.rejected_steps < stats.accepted_steps / 4, "{stats:?}");
+}
+
+#[test]
+fn the_stability_step_limit_replaces_rejected_steps() {
+    // Left to itself, the error controller finds the stability limit of the
+    // stiffest mode by overshooting it: one step in twelve is rejected. With
+    // the step limited to 97 % of that limit, rejections are left to the
+    // lash impacts and stage changes (about 1 %), and fewer right-hand sides
+    // are spent, without a loss of accuracy.
+    let p = Params::default();
+    let stop = EVENT_START + 0.5;
+    let (limited, limited_trace) = run(&p, &tip_in_b(), 1e-3, stop);
+    let (mut free, _) = run(&p, &tip_in_b(), 1e-3, 0.0);
+    let ev = tip_in_b();
+    let mut free_trace = vec![free.observe()];
+    free.solver.h_max = f64::INFINITY;
+    for k in 0..(stop / 1e-3).round() as usize {
+        let t = k as f64 * 1e-3;
+        let (u, du) = ev.torque(t);
+        free.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+        free.advance_to(t + 1e-3).expect("integration succeeds");
+        free_trace.push(free.observe());
+    }
+    let (l, f) = (limited.stats(), free.stats());
+    assert!(l.rejected_steps * 50 < l.accepted_steps, "limited: {l:?}");
+    assert!(f.rejected_steps * 20 > f.accepted_steps, "free: {f:?}");
+    assert!(l.rhs_evaluations < f.rhs_evaluations, "limited {l:?}, free {f:?}");
+    // Both at the default tolerance, whose peak error against a 1e-10 run is
+    // about 1e-6: sampled every millisecond the two runs were measured to agree
+    // to 1.2e-6 of the ~1000 N·m peak; 1e-5 leaves a margin of eight.
+    let peak = limited_trace.iter().map(|o| final_drive_torque(&p, o).abs()).fold(0.0, f64::max);
+    for (a, b) in limited_trace.iter().zip(&free_trace) {
+        let difference = (final_drive_torque(&p, a) - final_drive_torque(&p, b)).abs();
+        assert!(difference < 1e-5 * peak, "t = {}: {difference} N·m", a.time);
+    }
 }

@@ -22,6 +22,32 @@ pub enum Method {
     Dopri5 = 1,
 }
 
+impl Method {
+    /// Largest `r` with every `|h lambda| <= r` stable on the ray of
+    /// eigenvalues `lambda = w (-zeta + i sqrt(1 - zeta^2))` of a mode with
+    /// damping ratio `zeta` in [0, 1]: where the stability polynomial's
+    /// modulus first exceeds 1, scanned in steps of 1e-3.
+    pub fn stability_radius(self, zeta: f64) -> f64 {
+        let zeta = zeta.clamp(0.0, 1.0);
+        let (re, im) = (-zeta, (1.0 - zeta * zeta).sqrt());
+        // Taylor coefficients of the stability polynomial R(z).
+        let coefficients: &[f64] = match self {
+            Method::Rk43 => &[1.0, 1.0, 1.0 / 2.0, 1.0 / 6.0, 1.0 / 24.0],
+            Method::Dopri5 => &[1.0, 1.0, 1.0 / 2.0, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0, 1.0 / 600.0],
+        };
+        let modulus_squared = |r: f64| {
+            let (zr, zi) = (r * re, r * im);
+            // Horner in complex arithmetic.
+            let (mut pr, mut pi) = (0.0, 0.0);
+            for &c in coefficients.iter().rev() {
+                (pr, pi) = (pr * zr - pi * zi + c, pr * zi + pi * zr);
+            }
+            pr * pr + pi * pi
+        };
+        (1..=10_000).map(|k| k as f64 * 1e-3).find(|&r| modulus_squared(r) > 1.0 + 1e-12).map_or(10.0, |r| r - 1e-3)
+    }
+}
+
 /// One explicit embedded Runge–Kutta pair with FSAL and a dense output.
 pub trait Scheme<const N: usize> {
     /// Right-hand sides per step besides the first stage (the previous end's).
@@ -358,6 +384,18 @@ mod tests {
     }
 
     const METHODS: [Method; 2] = [Method::Rk43, Method::Dopri5];
+
+    #[test]
+    fn stability_radii_are_those_of_the_stability_polynomials() {
+        // Classical RK4 reaches 2 sqrt(2) on the imaginary axis and -2.785 on
+        // the real one (Hairer & Wanner II, IV.2); DOPRI5 reaches -3.31 on the
+        // real axis. With 5 % damping: RK4 2.91, DOPRI5 2.40.
+        assert!((Method::Rk43.stability_radius(0.0) - 8f64.sqrt()).abs() < 2e-3);
+        assert!((Method::Rk43.stability_radius(1.0) - 2.785).abs() < 2e-3);
+        assert!((Method::Dopri5.stability_radius(1.0) - 3.307).abs() < 2e-3);
+        assert!((Method::Rk43.stability_radius(0.05) - 2.909).abs() < 2e-3);
+        assert!((Method::Dopri5.stability_radius(0.05) - 2.402).abs() < 2e-3);
+    }
 
     #[test]
     fn oscillator_error_shrinks_with_tolerance() {
