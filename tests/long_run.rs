@@ -1,11 +1,54 @@
 //! A minute of driving: repeated tip-in / tip-out cycles stay finite, keep the
-//! energy balance, and cost the same per cycle at the end as at the start.
+//! energy balance, and cost the same per cycle at the end as at the start:
+//! the same work (right-hand sides) and no heap allocation once running, so
+//! nothing grows with the run. Counted, not timed: a timed test fails on a
+//! busy machine.
 
-use std::time::Instant;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 
 use driveline_clunk::model::{Inputs, Params};
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
 use driveline_clunk::simulation::Simulation;
+
+/// Counts the heap allocations each thread makes.
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn allocations_on_this_thread() -> u64 {
+    ALLOCATIONS.with(|a| a.get())
+}
+
+// SAFETY: forwards to the system allocator and only counts.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|a| a.set(a.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|a| a.set(a.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+/// Median of the first five cycles after the first, and of the last five.
+fn early_and_late(per_cycle: &[u64]) -> (u64, u64) {
+    let median = |v: &[u64]| {
+        let mut v = v.to_vec();
+        v.sort_unstable();
+        v[v.len() / 2]
+    };
+    (median(&per_cycle[1..6]), median(&per_cycle[per_cycle.len() - 5..]))
+}
 
 /// One cycle: tip-in at 0.5 s, tip-out at 1.5 s, 2 s long.
 const CYCLE: f64 = 2.0;
@@ -33,9 +76,9 @@ fn a_minute_of_tip_in_tip_out_cycles() {
     let mut work = 0.0;
     let mut gross = 0.0;
     let mut p_prev = sim.net_power();
-    let mut cycle_times = Vec::new();
+    let (mut rhs_per_cycle, mut allocations_per_cycle) = (Vec::with_capacity(CYCLES), Vec::with_capacity(CYCLES));
     for c in 0..CYCLES {
-        let start = Instant::now();
+        let (rhs_before, allocations_before) = (sim.stats().rhs_evaluations, allocations_on_this_thread());
         for k in 0..steps_per_cycle {
             let t = (c * steps_per_cycle + k) as f64 * dt;
             let (u, du) = engine_torque(t);
@@ -46,7 +89,8 @@ fn a_minute_of_tip_in_tip_out_cycles() {
             gross += 0.5 * (p_prev.abs() + p_now.abs()) * dt;
             p_prev = p_now;
         }
-        cycle_times.push(start.elapsed().as_secs_f64());
+        rhs_per_cycle.push(sim.stats().rhs_evaluations - rhs_before);
+        allocations_per_cycle.push(allocations_on_this_thread() - allocations_before);
         assert!(sim.state().iter().all(|x| x.is_finite()), "cycle {c}");
     }
     let o = sim.observe();
@@ -61,15 +105,13 @@ fn a_minute_of_tip_in_tip_out_cycles() {
     let de = sim.stored_energy() - e0;
     assert!((de - work).abs() < 1e-4 * gross, "dE {de} J, net work {work} J, gross flow {gross} J");
 
-    // Cost per cycle at the end is that at the start (no growth of any history):
-    // medians of the first and last five cycles, 50 % margin for machine noise.
-    let median = |v: &[f64]| {
-        let mut v = v.to_vec();
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    let (early, late) = (median(&cycle_times[1..6]), median(&cycle_times[CYCLES - 5..]));
-    assert!(late < 1.5 * early, "cycle time grew from {early} s to {late} s");
+    // Cost per cycle at the end is that at the start: no allocation at all
+    // once running (no growing history), and the right-hand sides of a cycle
+    // within 10 % (the car gains some speed over the minute: not every cycle
+    // is the same).
+    assert!(allocations_per_cycle.iter().all(|&a| a == 0), "allocations per cycle: {allocations_per_cycle:?}");
+    let (early, late) = early_and_late(&rhs_per_cycle);
+    assert!(10 * late.abs_diff(early) < early, "right-hand sides per cycle: {rhs_per_cycle:?}");
 }
 
 /// The same minute through the exported C functions, as a master drives it:
@@ -81,7 +123,8 @@ fn a_minute_of_cycles_through_the_c_abi() {
     use driveline_clunk::fmi2::types::*;
     use driveline_clunk::fmi2::variables::{VARIABLES, VarType};
 
-    let vr = |name: &str| VARIABLES.iter().find(|v| v.name == name).expect(name).vr;
+    let vr = |name: &str| VARIABLES.iter().find(|v| v.name == name && v.var_type() == VarType::Real).expect(name).vr;
+    let vr_int = |name: &str| VARIABLES.iter().find(|v| v.name == name && v.var_type() == VarType::Integer).expect(name).vr;
     let callbacks = fmi2CallbackFunctions {
         logger: None,
         allocateMemory: None,
@@ -105,9 +148,15 @@ fn a_minute_of_cycles_through_the_c_abi() {
         let torque = [vr("engineTorque")];
         let dt = 1e-3;
         let steps_per_cycle = (CYCLE / dt).round() as usize;
-        let mut cycle_times = Vec::new();
+        let steps = [vr_int("solver.rhsEvaluations")];
+        let rhs_now = || {
+            let mut n = 0;
+            assert_eq!(fmi2GetInteger(c, steps.as_ptr(), 1, &mut n), fmi2OK);
+            n as u64
+        };
+        let (mut rhs_per_cycle, mut allocations_per_cycle) = (Vec::with_capacity(CYCLES), Vec::with_capacity(CYCLES));
         for cyc in 0..CYCLES {
-            let start = Instant::now();
+            let (rhs_before, allocations_before) = (rhs_now(), allocations_on_this_thread());
             for k in 0..steps_per_cycle {
                 let t = (cyc * steps_per_cycle + k) as f64 * dt;
                 let (u, du) = engine_torque(t);
@@ -115,22 +164,23 @@ fn a_minute_of_cycles_through_the_c_abi() {
                 assert_eq!(fmi2SetRealInputDerivatives(c, torque.as_ptr(), 1, &1, &du), fmi2OK);
                 assert_eq!(fmi2DoStep(c, t, dt, 1), fmi2OK, "step at {t} s");
             }
-            cycle_times.push(start.elapsed().as_secs_f64());
+            allocations_per_cycle.push(allocations_on_this_thread() - allocations_before);
+            rhs_per_cycle.push(rhs_now() - rhs_before);
             assert_eq!(fmi2GetReal(c, outputs.as_ptr(), outputs.len(), values.as_mut_ptr()), fmi2OK);
             assert!(values.iter().all(|v| v.is_finite()), "cycle {cyc}: a non-finite output");
         }
         let mut impacts = 0;
-        assert_eq!(fmi2GetInteger(c, [vr("lash.finalDrive.impacts")].as_ptr(), 1, &mut impacts), fmi2OK);
+        assert_eq!(fmi2GetInteger(c, [vr_int("lash.finalDrive.impacts")].as_ptr(), 1, &mut impacts), fmi2OK);
         assert!(impacts >= 2 * CYCLES as i32);
         let mut time = 0.0;
         assert_eq!(fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut time), fmi2OK);
         assert!((time - CYCLE * CYCLES as f64).abs() < 1e-9);
         assert_eq!(fmi2Terminate(c), fmi2OK);
         fmi2FreeInstance(c);
-        cycle_times.sort_by(f64::total_cmp);
-        let median = cycle_times[CYCLES / 2];
-        // A step's cost must not grow with the run: no cycle slower than 3x the
-        // median (a generous allowance for a busy machine).
-        assert!(cycle_times[CYCLES - 1] < 3.0 * median, "{cycle_times:?}");
+        // A step's cost must not grow with the run: 60,000 setter and DoStep
+        // calls allocate nothing, and a cycle's work stays within 10 %.
+        assert!(allocations_per_cycle.iter().all(|&a| a == 0), "allocations per cycle: {allocations_per_cycle:?}");
+        let (early, late) = early_and_late(&rhs_per_cycle);
+        assert!(10 * late.abs_diff(early) < early, "right-hand sides per cycle: {rhs_per_cycle:?}");
     }
 }
