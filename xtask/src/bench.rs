@@ -392,6 +392,75 @@ impl HybridSystem<N_STATES> for Recorder<'_> {
     fn error_scale(&self, i: usize) -> f64 {
         self.plant.error_scale(i)
     }
+    fn relative_weight(&self, i: usize) -> f64 {
+        self.plant.relative_weight(i)
+    }
+}
+
+/// The plant with each right-hand side evaluated twice in a row, the second
+/// time from a state that depends on the first result (times a zero the
+/// compiler cannot see), so the two cannot overlap and the trajectory is the
+/// plain run's. What such a run takes beyond the plain one is what its
+/// right-hand sides cost where the integrator evaluates them, with its caches
+/// and branch history, and not in a loop of their own.
+struct DoubledRhs<'a> {
+    plant: &'a mut Plant,
+    zero: f64,
+}
+
+impl DoubledRhs<'_> {
+    fn first(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) -> [f64; N_STATES] {
+        self.plant.rhs(t, y, dy);
+        std::array::from_fn(|i| y[i] + self.zero * dy[i])
+    }
+}
+
+impl HybridSystem<N_STATES> for DoubledRhs<'_> {
+    fn rhs(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) {
+        let again = self.first(t, y, dy);
+        self.plant.rhs(t, &again, dy);
+    }
+    fn rhs_and_events(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
+        let again = self.first(t, y, dy);
+        self.plant.rhs_and_events(t, &again, dy, g);
+    }
+    fn event_count(&self) -> usize {
+        self.plant.event_count()
+    }
+    fn events(&self, t: f64, y: &[f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
+        self.plant.events(t, y, g);
+    }
+    fn expected_signs(&self, t: f64, y: &[f64; N_STATES], s: &mut [f64; MAX_EVENTS]) {
+        self.plant.expected_signs(t, y, s);
+    }
+    fn on_event(&mut self, t: f64, y: &[f64; N_STATES], index: usize) {
+        self.plant.on_event(t, y, index);
+    }
+    fn on_step_with_derivative(&mut self, t: f64, y: &[f64; N_STATES], dy: &[f64; N_STATES]) {
+        self.plant.on_step_with_derivative(t, y, dy);
+    }
+    fn error_scale(&self, i: usize) -> f64 {
+        self.plant.error_scale(i)
+    }
+    fn relative_weight(&self, i: usize) -> f64 {
+        self.plant.relative_weight(i)
+    }
+}
+
+/// A library run like `library_run` with every right-hand side doubled.
+fn doubled_rhs_run(p: &Params, ev: &TorqueEvent) -> Result<(Times, Stats), String> {
+    let mut sim = Simulation::new(p, 0.0, initial_inputs(ev));
+    let zero = black_box(0.0);
+    let clock = Clock::start();
+    for k in 0..steps() {
+        let t = k as f64 * DT;
+        let now = sim.time();
+        sim.set_inputs(step_inputs(ev, t, now));
+        let mut doubled = DoubledRhs { plant: &mut sim.plant, zero };
+        sim.solver.advance(&mut doubled, t + DT).map_err(|e| format!("library: {e}"))?;
+    }
+    // The solver counts each pair as one evaluation: the statistics are the plain run's.
+    Ok((clock.read(), sim.stats()))
 }
 
 /// Every accepted state (with its modes and inputs) of a library run of `ev`.
@@ -536,6 +605,9 @@ struct ScenarioResult {
     /// Right-hand side timed as a dependent chain, and the run's share in it.
     rhs_chained: Vec<Times>,
     chained_share_wall: Summary,
+    /// Right-hand side timed in the run (doubled-evaluation run minus plain), and its share.
+    in_situ_rhs: Summary,
+    in_situ_share: Summary,
     share_cpu: Summary,
     smoothed_share_cpu: Summary,
     /// From the paired runs, per communication step [s] (sums of step medians).
@@ -591,6 +663,7 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
     let (mut paired, mut overhead_cpu) = (vec![], vec![]);
     let (mut dp_wall, mut dp_cpu) = (vec![], vec![]);
     let (mut rhs_chained, mut chained_share_wall) = (vec![], vec![]);
+    let (mut in_situ_rhs, mut in_situ_share) = (vec![], vec![]);
     let (mut rhs_exact, mut rhs_smoothed, mut share_wall, mut share_cpu, mut smoothed_share_cpu) = (vec![], vec![], vec![], vec![], vec![]);
     let mut same_work = true;
     let mut library_stats = Stats::default();
@@ -613,6 +686,12 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
         lib_wall.push(t.wall);
         lib_cpu.push(t.cpu);
         library_stats = s;
+        let (d, ds) = doubled_rhs_run(&p_exact, ev)?;
+        if ds != s {
+            return Err(format!("{}: the doubled-right-hand-side run took other steps ({ds:?} vs {s:?})", ev.name()));
+        }
+        in_situ_rhs.push((d.wall - t.wall) / s.rhs_evaluations as f64 * 1e9);
+        in_situ_share.push((d.wall - t.wall) / t.wall);
         let p = paired_run(fmu, ev)?;
         overhead_cpu.push((r.times.cpu - t.cpu) / n);
         same_work &= p.same_work;
@@ -672,6 +751,8 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
         share_wall: summary(share_wall),
         rhs_chained,
         chained_share_wall: summary(chained_share_wall),
+        in_situ_rhs: summary(in_situ_rhs),
+        in_situ_share: summary(in_situ_share),
         share_cpu: summary(share_cpu),
         smoothed_share_cpu: summary(smoothed_share_cpu),
         setters: step_median_sum(&paired, |p, k| p.setters[k]) / n,
@@ -881,6 +962,10 @@ fn report(b: &Bench) -> String {
     t.row("cost of one right-hand side, dependent calls", "ns", rs.iter().map(|r| g(cost(&r.rhs_chained).wall.median)));
     t.row("  share of run time, right-hand sides so timed", "%", rs.iter().map(|r| g(100.0 * r.chained_share_wall.median)));
     t.row("  run time / time in right-hand sides so timed", "x", rs.iter().map(|r| g(1.0 / r.chained_share_wall.median)));
+    t.row("cost of one right-hand side in the run (library)", "ns", rs.iter().map(|r| g(r.in_situ_rhs.median)));
+    t.row("  from: doubled-evaluation run minus plain run", "", rs.iter().map(|_| String::new()));
+    t.row("  share of the library run", "%", rs.iter().map(|r| g(100.0 * r.in_situ_share.median)));
+    t.row("  run time / time in right-hand sides so timed", "x", rs.iter().map(|r| g(1.0 / r.in_situ_share.median)));
     t.row("peak torque.finalDrive (max tip-in, min tip-out)", "N.m", rs.iter().map(|r| format!("{:.3}", r.accuracy.peak)));
     t.row("  reference: DOPRI5, tolerance 1e-10", "N.m", rs.iter().map(|r| format!("{:.3}", r.reference_peak)));
     t.row("  relative error", "", rs.iter().map(|r| g(r.accuracy.peak_rel_error)));
@@ -1120,6 +1205,8 @@ fn json_scenario(r: &ScenarioResult) -> J {
                 ("rhs_share_wall", js(&r.share_wall, 1.0)),
                 ("rhs_cost_dependent_calls", jcost(&cost(&r.rhs_chained))),
                 ("rhs_share_wall_dependent_calls", js(&r.chained_share_wall, 1.0)),
+                ("rhs_cost_in_run_ns", js(&r.in_situ_rhs, 1.0)),
+                ("rhs_share_in_run", js(&r.in_situ_share, 1.0)),
                 ("rhs_share_cpu", js(&r.share_cpu, 1.0)),
                 ("accuracy", ja(&r.accuracy)),
             ]),
