@@ -792,6 +792,8 @@ fn out_of_range_parameters_are_refused_and_the_old_value_kept() {
     }
     let contact_model = vr_int("contact.model");
     fmu.rejected(unsafe { fmi2SetInteger(fmu.c, &contact_model, 1, &2) }, "fmi2SetInteger", "allowed values");
+    let solver_method = vr_int("solver.method");
+    fmu.rejected(unsafe { fmi2SetInteger(fmu.c, &solver_method, 1, &-1) }, "fmi2SetInteger", "allowed values");
     fmu.ok(unsafe { fmi2EnterInitializationMode(fmu.c) }, "fmi2EnterInitializationMode");
     let defaults = driveline_clunk::model::params::Params::default();
     assert_eq!(fmu.get_real(real("inertia.engine")), defaults.inertia_engine);
@@ -799,6 +801,7 @@ fn out_of_range_parameters_are_refused_and_the_old_value_kept() {
     assert_eq!(fmu.get_real(real("contact.sigma")), defaults.smoothing_sigma);
     assert_eq!(fmu.get_real(real("gear3.backlash")), defaults.gear3_backlash);
     assert_eq!(fmu.get_integer(contact_model), defaults.contact_model as i32);
+    assert_eq!(fmu.get_integer(solver_method), defaults.solver_method as i32);
     // ...and in initialisation mode.
     for (name, bad, needle) in cases {
         let before = fmu.get_real(real(name));
