@@ -3,7 +3,7 @@
 //! transmission, as a plain Rust library and as an FMI 2.0 Co-Simulation FMU.
 //!
 //! - [`model`]: elements and the 7-DOF driveline (no FMI inside);
-//! - [`solver`]: adaptive Dormand–Prince 5(4) with event location;
+//! - [`solver`]: adaptive embedded Runge–Kutta pairs (RK4(3), Dormand–Prince 5(4)) with event location;
 //! - [`linear`]: linearised model, modes, modal damping;
 //! - [`simulation`]: a running driveline (model + integrator);
 //! - `fmi2`: the C ABI adapter.

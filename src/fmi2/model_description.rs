@@ -180,8 +180,8 @@ pub fn documentation_html() -> String {
 (tip-in / tip-out impact transients): engine + flywheel, clutch hub, input shaft, output shaft (two parts),
 differential, wheels + vehicle; an asymmetric two-stage clutch damper with hysteresis, the input hub-spline
 and drive-shaft spline lashes, the 3rd-gear and final-drive backlashes, transaxle drag and road load;
-5 % modal damping. Co-Simulation with an internal adaptive Dormand&ndash;Prince 5(4) integrator that locates
-every contact and stage switch. Inputs may be ramped inside a step with <code>fmi2SetRealInputDerivatives</code> (order 1).</p>
+5 % modal damping. Co-Simulation with an internal adaptive integrator (RK4(3) by default, Dormand&ndash;Prince 5(4)
+with <code>solver.method</code> = 1) that locates every contact and stage switch. Inputs may be ramped inside a step with <code>fmi2SetRealInputDerivatives</code> (order 1).</p>
 <p>Angles are in rad, lashes are <em>half</em> the total free play (contact when |d| &gt; b). Integer contact
 outputs: -1 coast flank, 0 free, +1 drive flank.</p>
 <h2>Variables</h2>
