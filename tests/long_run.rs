@@ -148,10 +148,10 @@ fn a_minute_of_cycles_through_the_c_abi() {
         let torque = [vr("engineTorque")];
         let dt = 1e-3;
         let steps_per_cycle = (CYCLE / dt).round() as usize;
-        let steps = [vr_int("solver.rhsEvaluations")];
+        let rhs_evaluations = [vr_int("solver.rhsEvaluations")];
         let rhs_now = || {
             let mut n = 0;
-            assert_eq!(fmi2GetInteger(c, steps.as_ptr(), 1, &mut n), fmi2OK);
+            assert_eq!(fmi2GetInteger(c, rhs_evaluations.as_ptr(), 1, &mut n), fmi2OK);
             n as u64
         };
         let (mut rhs_per_cycle, mut allocations_per_cycle) = (Vec::with_capacity(CYCLES), Vec::with_capacity(CYCLES));

@@ -2,7 +2,7 @@
 //! seven stages with FSAL, the 4th-order continuous extension.
 
 use super::{HybridSystem, MAX_EVENTS};
-use super::integrator::{DenseOutput, Scheme};
+use super::integrator::{DenseOutput, Scheme, Trial};
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -70,13 +70,10 @@ impl<const N: usize> Scheme<N> for Dopri5 {
         y: &[f64; N],
         k1: &[f64; N],
         h: f64,
-        st: &mut Stages<N>,
-        y1: &mut [f64; N],
-        k7: &mut [f64; N],
-        e: &mut [f64; N],
+        trial: &mut Trial<N, Stages<N>>,
         events: Option<&mut [f64; MAX_EVENTS]>,
     ) {
-        let Stages { k2, k3, k4, k5, k6 } = st;
+        let Trial { stages: Stages { k2, k3, k4, k5, k6 }, y1, k_end: k7, e } = trial;
         let mut ys = [0.0; N];
         for i in 0..N {
             ys[i] = y[i] + h * A21 * k1[i];
@@ -111,8 +108,9 @@ impl<const N: usize> Scheme<N> for Dopri5 {
     }
 
     #[inline]
-    fn dense(st: &Stages<N>, y0: &[f64; N], y1: &[f64; N], k1: &[f64; N], k7: &[f64; N], h: f64) -> Dense<N> {
-        Dense::new(y0, y1, k1, &st.k3, &st.k4, &st.k5, &st.k6, k7, h)
+    fn dense(trial: &Trial<N, Stages<N>>, y0: &[f64; N], k1: &[f64; N], h: f64) -> Dense<N> {
+        let st = &trial.stages;
+        Dense::new(y0, &trial.y1, k1, &st.k3, &st.k4, &st.k5, &st.k6, &trial.k_end, h)
     }
 }
 
@@ -146,7 +144,6 @@ impl<const N: usize> Dense<N> {
         }
         Dense { r }
     }
-
 }
 
 impl<const N: usize> DenseOutput<N> for Dense<N> {

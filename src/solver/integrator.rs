@@ -58,24 +58,29 @@ pub trait Scheme<const N: usize> {
     type Stages;
     type Dense: DenseOutput<N>;
     fn stages() -> Self::Stages;
-    /// A trial step of size `h` from `(t, y)` with `k1 = f(t, y)`: the solution
-    /// `y1`, the derivative there `k_end`, the error estimate `e`, and with
-    /// `events` the switching functions at the step end.
-    #[allow(clippy::too_many_arguments)]
+    /// A trial step of size `h` from `(t, y)` with `k1 = f(t, y)` into
+    /// `trial`, and with `events` the switching functions at the step end.
     fn step<S: HybridSystem<N>>(
         sys: &S,
         t: f64,
         y: &[f64; N],
         k1: &[f64; N],
         h: f64,
-        stages: &mut Self::Stages,
-        y1: &mut [f64; N],
-        k_end: &mut [f64; N],
-        e: &mut [f64; N],
+        trial: &mut Trial<N, Self::Stages>,
         events: Option<&mut [f64; MAX_EVENTS]>,
     );
     /// Continuous extension of an accepted step.
-    fn dense(stages: &Self::Stages, y0: &[f64; N], y1: &[f64; N], k1: &[f64; N], k_end: &[f64; N], h: f64) -> Self::Dense;
+    fn dense(trial: &Trial<N, Self::Stages>, y0: &[f64; N], k1: &[f64; N], h: f64) -> Self::Dense;
+}
+
+/// What a trial step leaves: the scheme's inner stages, the solution at the
+/// step end, the derivative there (the next step's first stage) and the
+/// local error estimate.
+pub struct Trial<const N: usize, Stages> {
+    pub stages: Stages,
+    pub y1: [f64; N],
+    pub k_end: [f64; N],
+    pub e: [f64; N],
 }
 
 /// State at `t0 + theta h` inside an accepted step, `theta` in [0, 1].
@@ -85,9 +90,9 @@ pub trait DenseOutput<const N: usize> {
 
 /// Step-size controller constants (Hairer's DOPRI5; beta = 0.08, the upper end of
 /// the range recommended for DOPRI5, damps the step-size oscillation at the
-/// stability limit of the stiffest mesh mode: rejected steps fall from 12 % to
-/// 3 % on a tip-in with DOPRI5, to 8 % with RK4(3); beta = 0.13 would shrink
-/// the steps of RK4(3) far below its stability limit).
+/// stability limit of the stiffest mesh mode: without a step limit, rejected
+/// steps fall from 12 % to 3 % on a tip-in with DOPRI5, to 8 % with RK4(3);
+/// beta = 0.13 would shrink the steps of RK4(3) far below its stability limit).
 const SAFETY: f64 = 0.9;
 const BETA: f64 = 0.08;
 const FAC_MIN: f64 = 0.2;
@@ -221,10 +226,7 @@ impl<const N: usize> Integrator<N> {
     }
 
     fn advance_with<M: Scheme<N>, S: HybridSystem<N>>(&mut self, sys: &mut S, t_end: f64) -> Result<(), SolverError> {
-        let mut stages = M::stages();
-        let mut k_end = [0.0; N];
-        let mut y1 = [0.0; N];
-        let mut e = [0.0; N];
+        let mut trial = Trial { stages: M::stages(), y1: [0.0; N], k_end: [0.0; N], e: [0.0; N] };
         let mut g = [0.0; MAX_EVENTS];
         let mut signs = [0.0; MAX_EVENTS];
         let n_events = sys.event_count();
@@ -262,9 +264,9 @@ impl<const N: usize> Integrator<N> {
 
             // The switching functions at the step end come with its derivative.
             let events_at_end = if n_events > 0 { Some(&mut g) } else { None };
-            M::step(sys, t, &y, &k1, h, &mut stages, &mut y1, &mut k_end, &mut e, events_at_end);
+            M::step(sys, t, &y, &k1, h, &mut trial, events_at_end);
             self.stats.rhs_evaluations += M::NEW_STAGES;
-            let err = (Self::error_norm_squared(&y, &y1, &e, &atol, &rtol, &inv_atol) / N as f64).sqrt();
+            let err = (Self::error_norm_squared(&y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol) / N as f64).sqrt();
 
             if !err.is_finite() || err > 1.0 {
                 // Reject: shrink (a non-finite trial is treated as a huge error).
@@ -297,7 +299,7 @@ impl<const N: usize> Integrator<N> {
             if n_events > 0 {
                 let crossed = (0..n_events).any(|j| g[j] * signs[j] < 0.0);
                 if crossed {
-                    let dense = M::dense(&stages, &y, &y1, &k1, &k_end, h);
+                    let dense = M::dense(&trial, &y, &k1, h);
                     let mut gt = [0.0; MAX_EVENTS];
                     for j in 0..n_events {
                         if g[j] * signs[j] >= 0.0 {
@@ -329,7 +331,7 @@ impl<const N: usize> Integrator<N> {
             }
 
             if let Some((theta, j)) = event {
-                let dense = M::dense(&stages, &y, &y1, &k1, &k_end, h);
+                let dense = M::dense(&trial, &y, &k1, h);
                 let t_ev = t + theta * h;
                 self.y = dense.at(theta);
                 if t_ev - self.t > 1e-12 * t_ev.abs().max(1.0) {
@@ -351,8 +353,8 @@ impl<const N: usize> Integrator<N> {
                 self.h = h_natural.max(h_next.min(h_natural));
             } else {
                 self.t = if clipped { t_end } else { t + h };
-                self.y = y1;
-                self.k1 = k_end;
+                self.y = trial.y1;
+                self.k1 = trial.k_end;
                 self.h = if clipped { h_natural.max(h_next) } else { h_next };
                 if !self.y.iter().all(|v| v.is_finite()) {
                     return Err(SolverError::NonFinite { t: self.t });

@@ -7,7 +7,7 @@
 //! right-hand sides.
 
 use super::{HybridSystem, MAX_EVENTS};
-use super::integrator::{DenseOutput, Scheme};
+use super::integrator::{DenseOutput, Scheme, Trial};
 
 /// The RK4(3) pair.
 pub struct Rk43;
@@ -36,13 +36,10 @@ impl<const N: usize> Scheme<N> for Rk43 {
         y: &[f64; N],
         k1: &[f64; N],
         h: f64,
-        st: &mut Stages<N>,
-        y1: &mut [f64; N],
-        k5: &mut [f64; N],
-        e: &mut [f64; N],
+        trial: &mut Trial<N, Stages<N>>,
         events: Option<&mut [f64; MAX_EVENTS]>,
     ) {
-        let Stages { k2, k3, k4 } = st;
+        let Trial { stages: Stages { k2, k3, k4 }, y1, k_end: k5, e } = trial;
         let half = 0.5 * h;
         let sixth = h * (1.0 / 6.0);
         let mut ys = [0.0; N];
@@ -71,8 +68,8 @@ impl<const N: usize> Scheme<N> for Rk43 {
     }
 
     #[inline]
-    fn dense(_: &Stages<N>, y0: &[f64; N], y1: &[f64; N], k1: &[f64; N], k5: &[f64; N], h: f64) -> Hermite<N> {
-        Hermite::new(y0, y1, k1, k5, h)
+    fn dense(trial: &Trial<N, Stages<N>>, y0: &[f64; N], k1: &[f64; N], h: f64) -> Hermite<N> {
+        Hermite::new(y0, &trial.y1, k1, &trial.k_end, h)
     }
 }
 

@@ -22,7 +22,7 @@ use driveline_clunk::model::{ContactModel, Driveline, Inputs, Modes, Params};
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
 use driveline_clunk::simulation::{Plant, Simulation};
 use driveline_clunk::solver::rk4::Rk4;
-use driveline_clunk::solver::{HybridSystem, MAX_EVENTS, Stats};
+use driveline_clunk::solver::{HybridSystem, MAX_EVENTS, SolverError, Stats};
 
 use crate::fmu::{build, project_root};
 use crate::importer::{Fmu, Instance};
@@ -344,13 +344,23 @@ fn step_inputs(ev: &TorqueEvent, t: f64, now: f64) -> Inputs {
 /// `Simulation::advance_to` over the same communication grid and inputs as the
 /// ABI runs: the integration a DoStep wraps, without the FMI layer.
 fn library_run(p: &Params, ev: &TorqueEvent) -> Result<(Times, Stats), String> {
+    timed_library_run(p, ev, |sim, t_end| sim.advance_to(t_end))
+}
+
+/// A library run of `ev` over the communication grid, each step integrated by
+/// `advance`; its time and statistics.
+fn timed_library_run(
+    p: &Params,
+    ev: &TorqueEvent,
+    mut advance: impl FnMut(&mut Simulation, f64) -> Result<(), SolverError>,
+) -> Result<(Times, Stats), String> {
     let mut sim = Simulation::new(p, 0.0, initial_inputs(ev));
     let clock = Clock::start();
     for k in 0..steps() {
         let t = k as f64 * DT;
         let now = sim.time();
         sim.set_inputs(step_inputs(ev, t, now));
-        sim.advance_to(t + DT).map_err(|e| format!("library: {e}"))?;
+        advance(&mut sim, t + DT).map_err(|e| format!("library: {e}"))?;
     }
     Ok((clock.read(), sim.stats()))
 }
@@ -363,6 +373,30 @@ struct Sample {
     inputs: Inputs,
 }
 
+/// The `HybridSystem` methods a wrapper of the plant passes through unchanged.
+macro_rules! forward_to_plant {
+    () => {
+        fn event_count(&self) -> usize {
+            self.plant.event_count()
+        }
+        fn events(&self, t: f64, y: &[f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
+            self.plant.events(t, y, g);
+        }
+        fn expected_signs(&self, t: f64, y: &[f64; N_STATES], s: &mut [f64; MAX_EVENTS]) {
+            self.plant.expected_signs(t, y, s);
+        }
+        fn on_event(&mut self, t: f64, y: &[f64; N_STATES], index: usize) {
+            self.plant.on_event(t, y, index);
+        }
+        fn error_scale(&self, i: usize) -> f64 {
+            self.plant.error_scale(i)
+        }
+        fn relative_weight(&self, i: usize) -> f64 {
+            self.plant.relative_weight(i)
+        }
+    };
+}
+
 /// The plant as the integrator sees it, keeping every accepted state.
 struct Recorder<'a> {
     plant: &'a mut Plant,
@@ -370,30 +404,13 @@ struct Recorder<'a> {
 }
 
 impl HybridSystem<N_STATES> for Recorder<'_> {
+    forward_to_plant!();
     fn rhs(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) {
         self.plant.rhs(t, y, dy);
-    }
-    fn event_count(&self) -> usize {
-        self.plant.event_count()
-    }
-    fn events(&self, t: f64, y: &[f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
-        self.plant.events(t, y, g);
-    }
-    fn expected_signs(&self, t: f64, y: &[f64; N_STATES], s: &mut [f64; MAX_EVENTS]) {
-        self.plant.expected_signs(t, y, s);
-    }
-    fn on_event(&mut self, t: f64, y: &[f64; N_STATES], index: usize) {
-        self.plant.on_event(t, y, index);
     }
     fn on_step(&mut self, t: f64, y: &[f64; N_STATES]) {
         self.plant.on_step(t, y);
         self.samples.push(Sample { t, y: *y, modes: self.plant.modes, inputs: self.plant.inputs });
-    }
-    fn error_scale(&self, i: usize) -> f64 {
-        self.plant.error_scale(i)
-    }
-    fn relative_weight(&self, i: usize) -> f64 {
-        self.plant.relative_weight(i)
     }
 }
 
@@ -424,43 +441,17 @@ impl HybridSystem<N_STATES> for DoubledRhs<'_> {
         let again = self.first(t, y, dy);
         self.plant.rhs_and_events(t, &again, dy, g);
     }
-    fn event_count(&self) -> usize {
-        self.plant.event_count()
-    }
-    fn events(&self, t: f64, y: &[f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
-        self.plant.events(t, y, g);
-    }
-    fn expected_signs(&self, t: f64, y: &[f64; N_STATES], s: &mut [f64; MAX_EVENTS]) {
-        self.plant.expected_signs(t, y, s);
-    }
-    fn on_event(&mut self, t: f64, y: &[f64; N_STATES], index: usize) {
-        self.plant.on_event(t, y, index);
-    }
+    forward_to_plant!();
     fn on_step_with_derivative(&mut self, t: f64, y: &[f64; N_STATES], dy: &[f64; N_STATES]) {
         self.plant.on_step_with_derivative(t, y, dy);
     }
-    fn error_scale(&self, i: usize) -> f64 {
-        self.plant.error_scale(i)
-    }
-    fn relative_weight(&self, i: usize) -> f64 {
-        self.plant.relative_weight(i)
-    }
 }
 
-/// A library run like `library_run` with every right-hand side doubled.
+/// A library run like `library_run` with every right-hand side doubled. The
+/// solver counts each pair as one evaluation: the statistics are the plain run's.
 fn doubled_rhs_run(p: &Params, ev: &TorqueEvent) -> Result<(Times, Stats), String> {
-    let mut sim = Simulation::new(p, 0.0, initial_inputs(ev));
     let zero = black_box(0.0);
-    let clock = Clock::start();
-    for k in 0..steps() {
-        let t = k as f64 * DT;
-        let now = sim.time();
-        sim.set_inputs(step_inputs(ev, t, now));
-        let mut doubled = DoubledRhs { plant: &mut sim.plant, zero };
-        sim.solver.advance(&mut doubled, t + DT).map_err(|e| format!("library: {e}"))?;
-    }
-    // The solver counts each pair as one evaluation: the statistics are the plain run's.
-    Ok((clock.read(), sim.stats()))
+    timed_library_run(p, ev, |sim, t_end| sim.solver.advance(&mut DoubledRhs { plant: &mut sim.plant, zero }, t_end))
 }
 
 /// Every accepted state (with its modes and inputs) of a library run of `ev`.
