@@ -5,6 +5,7 @@
 //! [`Integrator::advance`], so communication points cost nothing unless the
 //! caller invalidates them (an input jump).
 
+use super::approx;
 use super::dopri5::Dopri5;
 use super::rk43::Rk43;
 use super::roots::illinois;
@@ -189,17 +190,28 @@ impl<const N: usize> Integrator<N> {
         (std::array::from_fn(|i| self.rtol * sys.error_scale(i)), std::array::from_fn(|i| self.rtol * sys.relative_weight(i)))
     }
 
-    /// Squared scaled error norm of a trial step. Components with an absolute
-    /// tolerance only use its reciprocal, computed once: divisions were a tenth
-    /// of a run's time.
+    /// Mean square of the scaled error of a trial step, summed in four
+    /// independent parts: the sum is on every step's path, and a single chain of
+    /// additions would be as long as N. Components with an absolute tolerance
+    /// only use its reciprocal, computed once: divisions were a tenth of a run's
+    /// time.
     #[inline(always)]
-    fn error_norm_squared(y0: &[f64; N], y1: &[f64; N], e: &[f64; N], atol: &[f64; N], rtol: &[f64; N], inv_atol: &[f64; N]) -> f64 {
-        let mut sum = 0.0;
+    fn error_mean_square(y0: &[f64; N], y1: &[f64; N], e: &[f64; N], atol: &[f64; N], rtol: &[f64; N], inv_atol: &[f64; N]) -> f64 {
+        let mut sums = [0.0; 4];
         for i in 0..N {
             let r = if rtol[i] == 0.0 { e[i] * inv_atol[i] } else { e[i] / (atol[i] + rtol[i] * y0[i].abs().max(y1[i].abs())) };
-            sum += r * r;
+            sums[i % 4] += r * r;
         }
-        sum
+        ((sums[0] + sums[1]) + (sums[2] + sums[3])) / N as f64
+    }
+
+    /// The PI controller's step-size factor `SAFETY err^(-1/q + 0.75 beta)
+    /// err_old^beta` from the mean square `err2` of this step's scaled error,
+    /// to within 5e-4 (relative) by the short-latency `approx` functions.
+    #[inline(always)]
+    fn pi_factor(error_exponent: f64, err2: f64, err_old: f64) -> f64 {
+        let log2_err = 0.5 * approx::log2(err2.max(1e-20));
+        SAFETY * approx::exp2((-error_exponent + 0.75 * BETA) * log2_err + BETA * approx::log2(err_old))
     }
 
     /// Initial step after Hairer's `hinit`, simplified: the step at which an
@@ -235,7 +247,6 @@ impl<const N: usize> Integrator<N> {
         }
         let (atol, rtol) = self.tolerances(sys);
         let inv_atol: [f64; N] = std::array::from_fn(|i| 1.0 / atol[i]);
-        let mut ln_err_old = self.err_old.ln();
         let mut events_here = 0u32;
         let mut last_rejected = false;
 
@@ -266,9 +277,10 @@ impl<const N: usize> Integrator<N> {
             let events_at_end = if n_events > 0 { Some(&mut g) } else { None };
             M::step(sys, t, &y, &k1, h, &mut trial, events_at_end);
             self.stats.rhs_evaluations += M::NEW_STAGES;
-            let err = (Self::error_norm_squared(&y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol) / N as f64).sqrt();
+            let err2 = Self::error_mean_square(&y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol);
 
-            if !err.is_finite() || err > 1.0 {
+            if err2.is_nan() || err2 > 1.0 {
+                let err = err2.sqrt();
                 // Reject: shrink (a non-finite trial is treated as a huge error).
                 self.stats.rejected_steps += 1;
                 let fac = if err.is_finite() { (SAFETY / err.powf(M::ERROR_EXPONENT)).max(FAC_MIN) } else { 0.1 };
@@ -281,16 +293,13 @@ impl<const N: usize> Integrator<N> {
             }
 
             // Accept. PI controller proposal for the next step.
-            // fac = SAFETY err^(-1/q + 0.75 beta) err_old^beta, by one log and one exp.
-            let ln_err = err.max(1e-10).ln();
-            let mut fac = SAFETY * ((-M::ERROR_EXPONENT + 0.75 * BETA) * ln_err + BETA * ln_err_old).exp();
-            fac = fac.clamp(FAC_MIN, FAC_MAX);
+            let err = err2.sqrt();
+            let mut fac = Self::pi_factor(M::ERROR_EXPONENT, err2, self.err_old).clamp(FAC_MIN, FAC_MAX);
             if last_rejected {
                 fac = fac.min(1.0);
             }
             let h_next = h * fac;
             self.err_old = err.max(1e-4);
-            ln_err_old = if err >= 1e-4 { ln_err } else { self.err_old.ln() };
             last_rejected = false;
             self.stats.accepted_steps += 1;
 
@@ -397,6 +406,24 @@ mod tests {
         assert!((Method::Dopri5.stability_radius(1.0) - 3.307).abs() < 2e-3);
         assert!((Method::Rk43.stability_radius(0.05) - 2.909).abs() < 2e-3);
         assert!((Method::Dopri5.stability_radius(0.05) - 2.402).abs() < 2e-3);
+    }
+
+    #[test]
+    fn pi_factor_agrees_with_the_exact_powers() {
+        // Over the range of errors an accepted step has (down to the 1e-10 floor)
+        // and every previous error: the factor is the exact one to 0.05 %, the
+        // sum of the two approximations' errors, each scaled by its exponent.
+        for q in [0.25, 0.2] {
+            for i in 0..=200 {
+                let err = 10f64.powf(-10.0 * i as f64 / 200.0);
+                for j in 0..=40 {
+                    let err_old = 10f64.powf(-4.0 * j as f64 / 40.0);
+                    let exact = SAFETY * err.powf(-q + 0.75 * BETA) * err_old.powf(BETA);
+                    let approx = Integrator::<2>::pi_factor(q, err * err, err_old);
+                    assert!((approx / exact - 1.0).abs() < 5e-4, "q {q} err {err:e} err_old {err_old:e}: {approx} vs {exact}");
+                }
+            }
+        }
     }
 
     #[test]

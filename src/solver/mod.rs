@@ -2,6 +2,7 @@
 //! pairs (RK4(3), Dormand–Prince 5(4)) with dense output, PI step-size control
 //! and located switching events.
 
+pub mod approx;
 pub mod dopri5;
 pub mod integrator;
 pub mod rk4;
