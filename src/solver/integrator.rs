@@ -27,25 +27,41 @@ impl Method {
     /// Largest `r` with every `|h lambda| <= r` stable on the ray of
     /// eigenvalues `lambda = w (-zeta + i sqrt(1 - zeta^2))` of a mode with
     /// damping ratio `zeta` in [0, 1]: where the stability polynomial's
-    /// modulus first exceeds 1, scanned in steps of 1e-3.
+    /// modulus first exceeds 1, found on a grid of 0.02 and refined by
+    /// bisection to 1e-9 (the lower, stable end is returned). A few hundred
+    /// polynomial evaluations: every FMU state restore computes it.
     pub fn stability_radius(self, zeta: f64) -> f64 {
         let zeta = zeta.clamp(0.0, 1.0);
+        let unstable = self.unstable_on_ray(zeta);
+        const GRID: f64 = 0.02;
+        let Some(k) = (1..=500).find(|&k| unstable(k as f64 * GRID)) else {
+            return 10.0;
+        };
+        let (mut lo, mut hi) = ((k - 1) as f64 * GRID, k as f64 * GRID);
+        while hi - lo > 1e-9 {
+            let mid = 0.5 * (lo + hi);
+            if unstable(mid) { hi = mid } else { lo = mid }
+        }
+        lo
+    }
+
+    /// Whether `|R(r e^{i phi})| > 1` on the ray of damping ratio `zeta`.
+    fn unstable_on_ray(self, zeta: f64) -> impl Fn(f64) -> bool {
         let (re, im) = (-zeta, (1.0 - zeta * zeta).sqrt());
         // Taylor coefficients of the stability polynomial R(z).
-        let coefficients: &[f64] = match self {
+        let coefficients: &'static [f64] = match self {
             Method::Rk43 => &[1.0, 1.0, 1.0 / 2.0, 1.0 / 6.0, 1.0 / 24.0],
             Method::Dopri5 => &[1.0, 1.0, 1.0 / 2.0, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0, 1.0 / 600.0],
         };
-        let modulus_squared = |r: f64| {
+        move |r: f64| {
             let (zr, zi) = (r * re, r * im);
             // Horner in complex arithmetic.
             let (mut pr, mut pi) = (0.0, 0.0);
             for &c in coefficients.iter().rev() {
                 (pr, pi) = (pr * zr - pi * zi + c, pr * zi + pi * zr);
             }
-            pr * pr + pi * pi
-        };
-        (1..=10_000).map(|k| k as f64 * 1e-3).find(|&r| modulus_squared(r) > 1.0 + 1e-12).map_or(10.0, |r| r - 1e-3)
+            pr * pr + pi * pi > 1.0 + 1e-12
+        }
     }
 }
 
@@ -406,6 +422,22 @@ mod tests {
         assert!((Method::Dopri5.stability_radius(1.0) - 3.307).abs() < 2e-3);
         assert!((Method::Rk43.stability_radius(0.05) - 2.909).abs() < 2e-3);
         assert!((Method::Dopri5.stability_radius(0.05) - 2.402).abs() < 2e-3);
+    }
+
+    #[test]
+    fn the_coarse_search_finds_the_first_crossing_of_a_fine_scan() {
+        // A scan in steps of 1e-4 finds the first unstable point; the grid of
+        // 0.02 must not step over a narrower unstable window before it.
+        for method in METHODS {
+            for i in 0..=20 {
+                let zeta = i as f64 / 20.0;
+                let unstable = method.unstable_on_ray(zeta);
+                let first = (1..=100_000).map(|k| k as f64 * 1e-4).find(|&r| unstable(r)).unwrap_or(10.0);
+                let r = method.stability_radius(zeta);
+                assert!(r < first && first - r < 1e-4 + 1e-9, "{method:?} zeta {zeta}: {r} vs {first}");
+                assert!(!unstable(r) && unstable(r + 2e-9), "{method:?} zeta {zeta}");
+            }
+        }
     }
 
     #[test]
