@@ -317,6 +317,17 @@ impl Simulation {
         Simulation { plant, solver }
     }
 
+    /// This simulation moved back to a snapshot taken with the parameters it
+    /// was built with: the same as `restore` with them, without rebuilding the
+    /// model laws and the step limit (most of a restore's time).
+    pub fn rewind(&mut self, s: &SimulationState) {
+        let plant = &mut self.plant;
+        (plant.modes, plant.inputs, plant.impacts, plant.metrics, plant.last_contacts) = (s.modes, s.inputs, s.impacts, s.metrics, s.last_contacts);
+        let (method, rtol, h_max) = (self.solver.method, self.solver.rtol, self.solver.h_max);
+        self.solver = Integrator::from_parts(method, s.t, s.y, s.k1, s.h, s.err_old, rtol, s.stats);
+        self.solver.h_max = h_max;
+    }
+
     /// A tunable parameter changed: rebuild the model laws, keep the state.
     pub fn retune(&mut self, params: &Params) {
         self.plant.driveline = Driveline::new(params);

@@ -241,6 +241,35 @@ fn restoring_a_state_reproduces_the_continuation_bit_for_bit_smoothed_contacts()
 }
 
 #[test]
+fn a_state_restored_after_a_tunable_parameter_changed_brings_the_old_value_back() {
+    // The other restores keep the parameters and with them the model built
+    // from them; this one must rebuild it from the state's parameters.
+    let setup = Setup::EXACT;
+    let fmu = Fmu::initialised("retuned", setup);
+    let oil = real_vr("transaxle.oilTemperature");
+    let read_oil = || {
+        let mut v = f64::NAN;
+        fmu.ok(unsafe { fmi2GetReal(fmu.c, &oil, 1, &mut v) }, "fmi2GetReal oilTemperature");
+        v
+    };
+    fmu.drive(HISTORY, setup);
+    let saved = fmu.get_state();
+    let saved_oil = read_oil();
+    let first = fmu.drive(CONTINUATION, setup);
+
+    fmu.set_state(saved);
+    let cold = 250.0;
+    assert!((cold - saved_oil).abs() > 30.0, "a clearly different temperature");
+    fmu.ok(unsafe { fmi2SetReal(fmu.c, &oil, 1, &cold) }, "fmi2SetReal oilTemperature");
+    assert_ne!(fmu.drive(CONTINUATION, setup), first, "the colder oil changes the run");
+
+    fmu.set_state(saved);
+    assert_eq!(read_oil(), saved_oil);
+    assert_eq!(fmu.drive(CONTINUATION, setup), first, "the continuation after restoring the warm state differs");
+    fmu.free_state(saved);
+}
+
+#[test]
 fn a_reused_state_handle_holds_the_newer_state() {
     let setup = Setup::EXACT;
     let fmu = Fmu::initialised("reuse", setup);

@@ -52,6 +52,10 @@ impl Snapshot {
     }
 
     pub fn restore_into(&self, inst: &mut Instance) {
+        // Rolling back under the same parameters (the usual case) keeps the
+        // model built from them.
+        let same_parameters = inst.params == self.params;
+        let mut reusable = inst.sim.take().filter(|_| same_parameters);
         inst.state = self.state;
         inst.params = self.params.clone();
         inst.inputs = self.inputs;
@@ -59,7 +63,13 @@ impl Snapshot {
         inst.start_time = self.start_time;
         inst.stop_time = self.stop_time;
         inst.last_successful_time = self.last_successful_time;
-        inst.sim = self.sim.as_ref().map(|s| Simulation::restore(&self.params, s));
+        inst.sim = self.sim.as_ref().map(|s| match reusable.take() {
+            Some(mut sim) => {
+                sim.rewind(s);
+                sim
+            }
+            None => Simulation::restore(&self.params, s),
+        });
         inst.invalidate_caches();
     }
 
