@@ -26,6 +26,7 @@ use driveline_clunk::solver::{HybridSystem, MAX_EVENTS, SolverError, Stats};
 
 use crate::fmu::{build, project_root};
 use crate::importer::{Fmu, Instance};
+use driveline_clunk::fmi2::types::fmi2FMUstate;
 use crate::scenario::{AFTER_EVENT, LEAD_TIME};
 
 const DT: f64 = 1e-3;
@@ -319,6 +320,48 @@ fn paired_run(fmu: &Fmu, ev: &TorqueEvent) -> Result<Paired, String> {
     Ok(p)
 }
 
+/// A master that retries every communication step: saves the FMU state,
+/// steps, restores the state and steps again. The times of the state calls
+/// [s], of the whole run, and whether it ended with the plain run's counts.
+struct Rollback {
+    get_state: Vec<f64>,
+    set_state: Vec<f64>,
+    wall: f64,
+    counts: Counts,
+}
+
+fn rollback_run(fmu: &Fmu, ev: &TorqueEvent) -> Result<Rollback, String> {
+    let mut inst = initialised(fmu, ev, EXACT)?;
+    let torque_vr = [fmu.vr("engineTorque")?];
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    let (mut get_state, mut set_state) = (vec![], vec![]);
+    let clock = Clock::start();
+    for k in 0..steps() {
+        let t = k as f64 * DT;
+        let (torque, rate) = ev.torque(t);
+        for attempt in 0..2 {
+            inst.set_reals(&torque_vr, &[torque])?;
+            inst.set_input_rates(&torque_vr, &[rate])?;
+            if attempt == 0 {
+                let a = Instant::now();
+                inst.get_state(&mut state)?;
+                get_state.push(a.elapsed().as_secs_f64());
+            }
+            inst.do_step(t, DT)?;
+            if attempt == 0 {
+                let a = Instant::now();
+                inst.set_state(state)?;
+                set_state.push(a.elapsed().as_secs_f64());
+            }
+        }
+    }
+    let wall = clock.read().wall;
+    let counts = counts_of(fmu, &mut inst)?;
+    inst.free_state(&mut state)?;
+    inst.terminate()?;
+    Ok(Rollback { get_state, set_state, wall, counts })
+}
+
 /// Sum over the communication steps of each step's median over the runs [s]:
 /// a step that lost the CPU in one run does not count.
 fn step_median_sum(runs: &[Paired], f: impl Fn(&Paired, usize) -> f64) -> f64 {
@@ -609,6 +652,11 @@ struct ScenarioResult {
     /// (FMU run − library run) / calls, CPU times of adjacent runs [s].
     overhead_cpu: Summary,
     same_work: bool,
+    /// Per call [s], and the retrying run's wall time.
+    get_state: Summary,
+    set_state: Summary,
+    rollback_wall: Summary,
+    rollback_same_counts: bool,
     library_wall: Summary,
     library_cpu: Summary,
     library_stats: Stats,
@@ -652,6 +700,7 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
     // Interleaved repetitions, so slow drifts of the machine hit all alike.
     let (mut wall, mut cpu, mut lib_wall, mut lib_cpu, mut sm_wall, mut sm_cpu) = (vec![], vec![], vec![], vec![], vec![], vec![]);
     let (mut paired, mut overhead_cpu) = (vec![], vec![]);
+    let (mut get_state, mut set_state, mut rollback_wall, mut rollback_same_counts) = (vec![], vec![], vec![], true);
     let (mut dp_wall, mut dp_cpu) = (vec![], vec![]);
     let (mut rhs_chained, mut chained_share_wall) = (vec![], vec![]);
     let (mut in_situ_rhs, mut in_situ_share) = (vec![], vec![]);
@@ -683,6 +732,11 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
         }
         in_situ_rhs.push((d.wall - t.wall) / s.rhs_evaluations as f64 * 1e9);
         in_situ_share.push((d.wall - t.wall) / t.wall);
+        let b = rollback_run(fmu, ev)?;
+        get_state.extend(b.get_state);
+        set_state.extend(b.set_state);
+        rollback_wall.push(b.wall);
+        rollback_same_counts &= b.counts == recorded.counts;
         let p = paired_run(fmu, ev)?;
         overhead_cpu.push((r.times.cpu - t.cpu) / n);
         same_work &= p.same_work;
@@ -752,6 +806,10 @@ fn bench_scenario(fmu: &Fmu, ev: &TorqueEvent, reps: usize, exact: &States, smoo
         paired_fmu: step_median_sum(&paired, |p, k| p.setters[k] + p.do_step[k]) / n,
         overhead_cpu: summary(overhead_cpu),
         same_work,
+        get_state: summary(get_state),
+        set_state: summary(set_state),
+        rollback_wall: summary(rollback_wall),
+        rollback_same_counts,
         library_wall: summary(lib_wall),
         library_cpu: summary(lib_cpu),
         library_stats,
@@ -972,6 +1030,12 @@ fn report(b: &Bench) -> String {
     t.row("overhead per call, CPU (whole runs)", "us", rs.iter().map(|r| g(r.overhead_cpu.median * 1e6)));
     t.row("  library did the same steps, rhs and events", "", rs.iter().map(|r| r.same_work.to_string()));
     t.row("library run alone: wall / CPU", "ms", rs.iter().map(|r| format!("{} / {}", g(r.library_wall.median * 1e3), g(r.library_cpu.median * 1e3))));
+
+    t.header("FMU states: a master retrying every step (get, step, set, step)", rs);
+    t.row("fmi2GetFMUstate (into the same state), median", "us", rs.iter().map(|r| g(r.get_state.median * 1e6)));
+    t.row("fmi2SetFMUstate, median", "us", rs.iter().map(|r| g(r.set_state.median * 1e6)));
+    t.row("retrying run / plain run, wall", "x", rs.iter().map(|r| g(r.rollback_wall.median / r.wall.median)));
+    t.row("  ends with the plain run's steps and events", "", rs.iter().map(|r| r.rollback_same_counts.to_string()));
 
     t.header("baseline (a): fixed-step RK4 on the exact model", rs);
     t.row("step size reaching the adaptive peak error", "us", rs.iter().map(|r| r.rk4.as_ref().map_or("not reached".into(), |k| g(DT / f64::from(k.substeps) * 1e6))));
@@ -1223,6 +1287,17 @@ fn json_scenario(r: &ScenarioResult) -> J {
                 ("library_same_work", J::Bool(r.same_work)),
                 ("library_alone_wall_ms", js(&r.library_wall, 1e3)),
                 ("library_alone_cpu_ms", js(&r.library_cpu, 1e3)),
+            ]),
+        ),
+        (
+            "fmu_states",
+            J::Obj(vec![
+                ("method", J::Str("each communication step: fmi2GetFMUstate, fmi2DoStep, fmi2SetFMUstate, fmi2DoStep again".into())),
+                ("get_state_us", js(&r.get_state, 1e6)),
+                ("set_state_us", js(&r.set_state, 1e6)),
+                ("retrying_run_wall_ms", js(&r.rollback_wall, 1e3)),
+                ("retrying_over_plain_wall", J::Num(r.rollback_wall.median / r.wall.median)),
+                ("same_counts_as_plain_run", J::Bool(r.rollback_same_counts)),
             ]),
         ),
         (

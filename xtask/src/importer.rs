@@ -20,6 +20,8 @@ type SetIntegerFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReferenc
 type InputDerivativesFn =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *const fmi2Real) -> fmi2Status;
 type DoStepFn = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+type StateOutFn = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+type StateInFn = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
 
 /// Non-variadic stand-in for the variadic FMI logger. The FMU always passes its
 /// text as `"%s", text`, and on x86-64 / AArch64 Linux a variadic call passes
@@ -59,6 +61,9 @@ pub struct Fmu {
     set_integer: SetIntegerFn,
     set_input_derivatives: InputDerivativesFn,
     do_step: DoStepFn,
+    get_state: StateOutFn,
+    set_state: StateInFn,
+    free_state: StateOutFn,
 }
 
 pub struct Instance<'a> {
@@ -121,6 +126,9 @@ impl Fmu {
             set_integer: sym!(b"fmi2SetInteger", SetIntegerFn),
             set_input_derivatives: sym!(b"fmi2SetRealInputDerivatives", InputDerivativesFn),
             do_step: sym!(b"fmi2DoStep", DoStepFn),
+            get_state: sym!(b"fmi2GetFMUstate", StateOutFn),
+            set_state: sym!(b"fmi2SetFMUstate", StateInFn),
+            free_state: sym!(b"fmi2FreeFMUstate", StateOutFn),
             _lib: lib,
             _dir: dir.to_path_buf(),
         })
@@ -191,6 +199,16 @@ impl Instance<'_> {
     }
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
         check(unsafe { (self.fmu.do_step)(self.c, t, h, fmi2True) }, "fmi2DoStep")
+    }
+    /// Saves the FMU state into `state` (a new one if null, else in place).
+    pub fn get_state(&mut self, state: &mut fmi2FMUstate) -> Result<(), String> {
+        check(unsafe { (self.fmu.get_state)(self.c, state) }, "fmi2GetFMUstate")
+    }
+    pub fn set_state(&mut self, state: fmi2FMUstate) -> Result<(), String> {
+        check(unsafe { (self.fmu.set_state)(self.c, state) }, "fmi2SetFMUstate")
+    }
+    pub fn free_state(&mut self, state: &mut fmi2FMUstate) -> Result<(), String> {
+        check(unsafe { (self.fmu.free_state)(self.c, state) }, "fmi2FreeFMUstate")
     }
 }
 
