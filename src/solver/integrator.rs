@@ -208,17 +208,20 @@ impl<const N: usize> Integrator<N> {
 
     /// Mean square of the scaled error of a trial step, summed in four
     /// independent parts: the sum is on every step's path, and a single chain of
-    /// additions would be as long as N. Components with an absolute tolerance
-    /// only use its reciprocal, computed once: divisions were a tenth of a run's
-    /// time.
+    /// additions would be as long as N. The error is multiplied by each
+    /// component's weight rather than divided by its scale: the weights need
+    /// only the step's end state, so their divisions run while its derivative
+    /// is still being evaluated; components with an absolute tolerance use its
+    /// reciprocal, computed once per call.
     #[inline(always)]
     fn error_mean_square(y0: &[f64; N], y1: &[f64; N], e: &[f64; N], atol: &[f64; N], rtol: &[f64; N], inv_atol: &[f64; N]) -> f64 {
         let mut sums = [0.0; 4];
         for i in 0..N {
-            let r = if rtol[i] == 0.0 { e[i] * inv_atol[i] } else { e[i] / (atol[i] + rtol[i] * y0[i].abs().max(y1[i].abs())) };
+            let w = if rtol[i] == 0.0 { inv_atol[i] } else { 1.0 / (atol[i] + rtol[i] * y0[i].abs().max(y1[i].abs())) };
+            let r = e[i] * w;
             sums[i % 4] += r * r;
         }
-        ((sums[0] + sums[1]) + (sums[2] + sums[3])) / N as f64
+        ((sums[0] + sums[1]) + (sums[2] + sums[3])) * (1.0 / N as f64)
     }
 
     /// The PI controller's step-size factor `SAFETY err^(-1/q + 0.75 beta)
@@ -287,13 +290,13 @@ impl<const N: usize> Integrator<N> {
             let h_natural = self.h.min(self.h_max);
             let clipped = h_natural >= remaining;
             let h = if clipped { remaining } else { h_natural };
-            let (t, y, k1) = (self.t, self.y, self.k1);
+            let t = self.t;
 
             // The switching functions at the step end come with its derivative.
             let events_at_end = if n_events > 0 { Some(&mut g) } else { None };
-            M::step(sys, t, &y, &k1, h, &mut trial, events_at_end);
+            M::step(sys, t, &self.y, &self.k1, h, &mut trial, events_at_end);
             self.stats.rhs_evaluations += M::NEW_STAGES;
-            let err2 = Self::error_mean_square(&y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol);
+            let err2 = Self::error_mean_square(&self.y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol);
 
             if err2.is_nan() || err2 > 1.0 {
                 let err = err2.sqrt();
@@ -324,7 +327,7 @@ impl<const N: usize> Integrator<N> {
             if n_events > 0 {
                 let crossed = (0..n_events).any(|j| g[j] * signs[j] < 0.0);
                 if crossed {
-                    let dense = M::dense(&trial, &y, &k1, h);
+                    let dense = M::dense(&trial, &self.y, &self.k1, h);
                     let mut gt = [0.0; MAX_EVENTS];
                     for j in 0..n_events {
                         if g[j] * signs[j] >= 0.0 {
@@ -356,7 +359,7 @@ impl<const N: usize> Integrator<N> {
             }
 
             if let Some((theta, j)) = event {
-                let dense = M::dense(&trial, &y, &k1, h);
+                let dense = M::dense(&trial, &self.y, &self.k1, h);
                 let t_ev = t + theta * h;
                 self.y = dense.at(theta);
                 if t_ev - self.t > 1e-12 * t_ev.abs().max(1.0) {
