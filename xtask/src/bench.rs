@@ -22,7 +22,7 @@ use driveline_clunk::model::{ContactModel, Driveline, Inputs, Modes, Params};
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
 use driveline_clunk::simulation::{Plant, Simulation};
 use driveline_clunk::solver::rk4::Rk4;
-use driveline_clunk::solver::{HybridSystem, MAX_EVENTS, SolverError, Stats};
+use driveline_clunk::solver::{HybridSystem, Integrator, MAX_EVENTS, SolverError, Stats};
 
 use crate::fmu::{build, project_root};
 use crate::importer::{Fmu, Instance};
@@ -318,6 +318,92 @@ fn paired_run(fmu: &Fmu, ev: &TorqueEvent) -> Result<Paired, String> {
     p.same_work = counts_of(fmu, &mut inst)? == Counts::from(sim.stats());
     inst.terminate()?;
     Ok(p)
+}
+
+/// Six undamped oscillators up to the driveline's stiffest frequency and a drift:
+/// the integrator's own cost on 13 states with a right-hand side of a few
+/// nanoseconds, and 13 switching functions that are evaluated but never fire.
+struct TrivialPlant;
+
+const TRIVIAL_OMEGA: f64 = 30_000.0;
+
+impl HybridSystem<N_STATES> for TrivialPlant {
+    #[inline(never)]
+    fn rhs(&self, _t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) {
+        for i in 0..6 {
+            let w = TRIVIAL_OMEGA * (0.5 + 0.1 * i as f64);
+            dy[i] = y[6 + i];
+            dy[6 + i] = -w * w * y[i];
+        }
+        dy[12] = 1.0;
+    }
+    fn event_count(&self) -> usize {
+        Driveline::EVENT_COUNT
+    }
+    fn events(&self, _t: f64, y: &[f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
+        for (j, v) in g.iter_mut().take(Driveline::EVENT_COUNT).enumerate() {
+            *v = 10.0 + y[j % 12];
+        }
+    }
+    #[inline(never)]
+    fn rhs_and_events(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES], g: &mut [f64; MAX_EVENTS]) {
+        self.rhs(t, y, dy);
+        self.events(t, y, g);
+    }
+    fn expected_signs(&self, _t: f64, _y: &[f64; N_STATES], s: &mut [f64; MAX_EVENTS]) {
+        s.fill(1.0);
+    }
+    fn error_scale(&self, _i: usize) -> f64 {
+        1e-3
+    }
+    fn relative_weight(&self, i: usize) -> f64 {
+        if i < SPEED { 1.0 } else { 0.0 }
+    }
+}
+
+/// The integrator alone: time per step of `TrivialPlant` over the benchmark's
+/// grid at its stability limit, and its right-hand side as a dependent chain
+/// [s]; medians of `reps`.
+struct IntegratorAlone {
+    per_step: f64,
+    rhs: f64,
+    rhs_per_step: f64,
+}
+
+fn integrator_alone(reps: usize) -> Result<IntegratorAlone, String> {
+    let method = Params::default().solver_method;
+    let mut y0 = [0.0; N_STATES];
+    y0[..6].fill(1e-4);
+    let (mut per_step, mut rhs) = (vec![], vec![]);
+    let mut rhs_per_step = 0.0;
+    for _ in 0..reps {
+        let mut solver = Integrator::new(method, 0.0, y0, Params::default().tolerance);
+        // As the model's step limit: 97 % of the stability limit of the fastest oscillator.
+        solver.h_max = 0.97 * method.stability_radius(0.0) / TRIVIAL_OMEGA;
+        let mut plant = TrivialPlant;
+        let clock = Clock::start();
+        for k in 1..=steps() {
+            solver.advance(&mut plant, k as f64 * DT).map_err(|e| format!("integrator alone: {e}"))?;
+        }
+        let wall = clock.read().wall;
+        let s = solver.stats;
+        let trials = (s.accepted_steps + s.rejected_steps) as f64;
+        per_step.push(wall / trials);
+        rhs_per_step = s.rhs_evaluations as f64 / trials;
+
+        let (mut y, mut dy) = (y0, [0.0; N_STATES]);
+        let zero = black_box(0.0);
+        let n = 200_000;
+        let clock = Clock::start();
+        for _ in 0..n {
+            TrivialPlant.rhs(0.0, &y, &mut dy);
+            for i in 0..N_STATES {
+                y[i] += zero * dy[i];
+            }
+        }
+        rhs.push(clock.read().wall / n as f64);
+    }
+    Ok(IntegratorAlone { per_step: summary(per_step).median, rhs: summary(rhs).median, rhs_per_step })
 }
 
 /// A master that retries every communication step: saves the FMU state,
@@ -841,6 +927,7 @@ struct Bench {
     switching: Cost,
     n_states: usize,
     timer_ns: f64,
+    alone: IntegratorAlone,
     measuring: f64,
     build_and_load: f64,
     scenarios: Vec<ScenarioResult>,
@@ -882,6 +969,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         t.elapsed().as_secs_f64() * 1e9 / 100_000.0
     };
 
+    let alone = integrator_alone(reps)?;
     let mut scenarios = Vec::new();
     for ev in &events {
         scenarios.push(bench_scenario(&fmu, ev, reps, &exact_states, &smoothed_states)?);
@@ -904,6 +992,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         switching,
         n_states: exact_states.samples.len(),
         timer_ns,
+        alone,
         measuring: measure.elapsed().as_secs_f64(),
         build_and_load,
         scenarios,
@@ -1102,6 +1191,19 @@ fn report(b: &Bench) -> String {
         100.0 * spread(&b.rhs_smoothed.wall),
         g(b.switching.wall.median),
         b.timer_ns
+    );
+    let a = &b.alone;
+    let own = a.per_step - a.rhs_per_step * a.rhs;
+    let _ = writeln!(
+        t.text,
+        "integrator alone (default method, 13 states, a right-hand side of {} ns and 13 switching functions that never fire, the same grid): {} ns per step, of which the loop's own work {} ns; with the tip-in's right-hand sides per step at their dependent-call cost that alone makes the run {} x its right-hand-side time",
+        g(a.rhs * 1e9),
+        g(a.per_step * 1e9),
+        g(own * 1e9),
+        b.scenarios.first().map_or("-".into(), |r| {
+            let per_step = r.counts.rhs as f64 / (r.counts.steps + r.library_stats.rejected_steps as i64) as f64;
+            g(1.0 + own / (per_step * cost(&r.rhs_chained).wall.median * 1e-9))
+        })
     );
     let _ = writeln!(t.text, "measuring took {:.1} s (build and unpack before it {:.1} s)", b.measuring, b.build_and_load);
     if !consistent(b) {
@@ -1376,6 +1478,16 @@ fn json_report(b: &Bench) -> String {
                 ("rhs_smoothed", jcost(&b.rhs_smoothed)),
                 ("switching_functions_exact", jcost(&b.switching)),
                 ("instant_now_ns", J::Num(b.timer_ns)),
+            ]),
+        ),
+        (
+            "integrator_alone",
+            J::Obj(vec![
+                ("system", J::Str("13 states: six undamped oscillators and a drift; 13 switching functions that never fire".into())),
+                ("ns_per_step", J::Num(b.alone.per_step * 1e9)),
+                ("rhs_ns_dependent_calls", J::Num(b.alone.rhs * 1e9)),
+                ("rhs_per_step", J::Num(b.alone.rhs_per_step)),
+                ("own_work_ns_per_step", J::Num((b.alone.per_step - b.alone.rhs_per_step * b.alone.rhs) * 1e9)),
             ]),
         ),
         ("scenarios", J::Arr(b.scenarios.iter().map(json_scenario).collect())),
