@@ -55,7 +55,7 @@ impl Snapshot {
         // Rolling back under the same parameters (the usual case) keeps the
         // model built from them.
         let same_parameters = inst.params == self.params;
-        let mut reusable = inst.sim.take().filter(|_| same_parameters);
+        let reusable = inst.sim.take().filter(|_| same_parameters);
         inst.state = self.state;
         inst.params = self.params.clone();
         inst.inputs = self.inputs;
@@ -63,7 +63,7 @@ impl Snapshot {
         inst.start_time = self.start_time;
         inst.stop_time = self.stop_time;
         inst.last_successful_time = self.last_successful_time;
-        inst.sim = self.sim.as_ref().map(|s| match reusable.take() {
+        inst.sim = self.sim.as_ref().map(|s| match reusable {
             Some(mut sim) => {
                 sim.rewind(s);
                 sim

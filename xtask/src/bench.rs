@@ -422,28 +422,35 @@ fn rollback_run(fmu: &Fmu, ev: &TorqueEvent) -> Result<Rollback, String> {
     let mut state: fmi2FMUstate = std::ptr::null_mut();
     let (mut get_state, mut set_state) = (vec![], vec![]);
     let clock = Clock::start();
-    for k in 0..steps() {
-        let t = k as f64 * DT;
-        let (torque, rate) = ev.torque(t);
-        for attempt in 0..2 {
-            inst.set_reals(&torque_vr, &[torque])?;
-            inst.set_input_rates(&torque_vr, &[rate])?;
-            if attempt == 0 {
-                let a = Instant::now();
-                inst.get_state(&mut state)?;
-                get_state.push(a.elapsed().as_secs_f64());
-            }
+    let mut retried_steps = || -> Result<(), String> {
+        for k in 0..steps() {
+            let t = k as f64 * DT;
+            let (torque, rate) = ev.torque(t);
+            let set_inputs = |inst: &mut Instance| -> Result<(), String> {
+                inst.set_reals(&torque_vr, &[torque])?;
+                inst.set_input_rates(&torque_vr, &[rate])
+            };
+            set_inputs(&mut inst)?;
+            let a = Instant::now();
+            inst.get_state(&mut state)?;
+            get_state.push(a.elapsed().as_secs_f64());
             inst.do_step(t, DT)?;
-            if attempt == 0 {
-                let a = Instant::now();
-                inst.set_state(state)?;
-                set_state.push(a.elapsed().as_secs_f64());
-            }
+            let a = Instant::now();
+            inst.set_state(state)?;
+            set_state.push(a.elapsed().as_secs_f64());
+            set_inputs(&mut inst)?;
+            inst.do_step(t, DT)?;
         }
-    }
+        Ok(())
+    };
+    let result = retried_steps();
     let wall = clock.read().wall;
+    // Freed on failure too: the state outlives nothing but this run.
+    if !state.is_null() {
+        inst.free_state(&mut state)?;
+    }
+    result?;
     let counts = counts_of(fmu, &mut inst)?;
-    inst.free_state(&mut state)?;
     inst.terminate()?;
     Ok(Rollback { get_state, set_state, wall, counts })
 }
