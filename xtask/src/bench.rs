@@ -371,13 +371,13 @@ struct IntegratorAlone {
 }
 
 fn integrator_alone(reps: usize) -> Result<IntegratorAlone, String> {
-    let method = Params::default().solver_method;
+    let Params { solver_method: method, tolerance, .. } = Params::default();
     let mut y0 = [0.0; N_STATES];
     y0[..6].fill(1e-4);
     let (mut per_step, mut rhs) = (vec![], vec![]);
     let mut rhs_per_step = 0.0;
     for _ in 0..reps {
-        let mut solver = Integrator::new(method, 0.0, y0, Params::default().tolerance);
+        let mut solver = Integrator::new(method, 0.0, y0, tolerance);
         // As the model's step limit: 97 % of the stability limit of the fastest oscillator.
         solver.h_max = 0.97 * method.stability_radius(0.0) / TRIVIAL_OMEGA;
         let mut plant = TrivialPlant;
