@@ -212,14 +212,27 @@ impl<const N: usize> Integrator<N> {
     /// component's weight rather than divided by its scale: the weights need
     /// only the step's end state, so their divisions run while its derivative
     /// is still being evaluated; components with an absolute tolerance use its
-    /// reciprocal, computed once per call.
+    /// reciprocal, computed once per call. The loops are shaped so that the four
+    /// sums stay in registers: summed as `sums[i % 4]` in one rolled loop they
+    /// lived in memory, and reading four scalar stores back as vectors stalled
+    /// every step (the tip-in 6 % slower). `a > b` rather than `f64::max`: the
+    /// error of a non-finite state is NaN either way, and rejected.
     #[inline(always)]
     fn error_mean_square(y0: &[f64; N], y1: &[f64; N], e: &[f64; N], atol: &[f64; N], rtol: &[f64; N], inv_atol: &[f64; N]) -> f64 {
-        let mut sums = [0.0; 4];
-        for i in 0..N {
-            let w = if rtol[i] == 0.0 { inv_atol[i] } else { 1.0 / (atol[i] + rtol[i] * y0[i].abs().max(y1[i].abs())) };
+        let scaled = |i: usize| {
+            let (a, b) = (y0[i].abs(), y1[i].abs());
+            let w = if rtol[i] == 0.0 { inv_atol[i] } else { 1.0 / (atol[i] + rtol[i] * if a > b { a } else { b }) };
             let r = e[i] * w;
-            sums[i % 4] += r * r;
+            r * r
+        };
+        let mut sums = [0.0; 4];
+        for c in 0..N / 4 {
+            for (l, sum) in sums.iter_mut().enumerate() {
+                *sum += scaled(4 * c + l);
+            }
+        }
+        for (i, sum) in (N / 4 * 4..N).zip(sums.iter_mut()) {
+            *sum += scaled(i);
         }
         ((sums[0] + sums[1]) + (sums[2] + sums[3])) * (1.0 / N as f64)
     }
@@ -441,6 +454,22 @@ mod tests {
                 assert!(!unstable(r) && unstable(r + 2e-9), "{method:?} zeta {zeta}");
             }
         }
+    }
+
+    #[test]
+    fn error_mean_square_is_the_mean_of_the_scaled_squares() {
+        // Hairer's norm, written out: scale atol + rtol max(|y0|, |y1|), or atol
+        // alone. Reordered sums differ from it by round-off only.
+        const N: usize = 13;
+        let y0: [f64; N] = std::array::from_fn(|i| (i as f64 - 6.0) * 0.37);
+        let y1: [f64; N] = std::array::from_fn(|i| (6.0 - i as f64) * 0.41 + 0.1);
+        let e: [f64; N] = std::array::from_fn(|i| 1e-7 * (1.0 + i as f64).sin());
+        let atol: [f64; N] = std::array::from_fn(|i| 1e-9 * (1.0 + i as f64));
+        let rtol: [f64; N] = std::array::from_fn(|i| if i % 3 == 0 { 0.0 } else { 1e-6 });
+        let inv_atol: [f64; N] = std::array::from_fn(|i| 1.0 / atol[i]);
+        let exact = (0..N).map(|i| (e[i] / (atol[i] + rtol[i] * y0[i].abs().max(y1[i].abs()))).powi(2)).sum::<f64>() / N as f64;
+        let err2 = Integrator::<N>::error_mean_square(&y0, &y1, &e, &atol, &rtol, &inv_atol);
+        assert!((err2 / exact - 1.0).abs() < 1e-14, "{err2} vs {exact}");
     }
 
     #[test]
