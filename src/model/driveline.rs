@@ -351,7 +351,7 @@ impl Driveline {
         (loads.clutch_friction, 0.5 * self.clutch.hysteresis_in(modes.stage))
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn derivatives(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs, dy: &mut [f64; N_STATES]) {
         let loads = self.evaluate(t, y, modes, inputs);
         dy[..6].copy_from_slice(&loads.rates);
@@ -458,6 +458,7 @@ impl Driveline {
     /// Derivatives and switching functions at one point, from one evaluation of
     /// the loads: when the clutch sticks, the friction the derivatives need is
     /// the demand its switching functions compare with the capacity.
+    #[inline(always)]
     pub fn derivatives_and_switching(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs, dy: &mut [f64; N_STATES], g: &mut [f64]) {
         let loads = self.evaluate(t, y, modes, inputs);
         dy[..6].copy_from_slice(&loads.rates);

@@ -287,7 +287,7 @@ impl<const N: usize> Integrator<N> {
 
         while self.t < t_end {
             if !self.k1_valid {
-                sys.rhs(self.t, &self.y, &mut self.k1);
+                first_stage(sys, self.t, &self.y, &mut self.k1);
                 self.stats.rhs_evaluations += 1;
                 if !self.k1.iter().all(|v| v.is_finite()) {
                     return Err(SolverError::NonFinite { t: self.t });
@@ -390,7 +390,7 @@ impl<const N: usize> Integrator<N> {
                 sys.expected_signs(self.t, &self.y, &mut signs);
                 self.stats.events += 1;
                 // New mode, new law: the next step's first stage is needed now.
-                sys.rhs(self.t, &self.y, &mut self.k1);
+                first_stage(sys, self.t, &self.y, &mut self.k1);
                 self.stats.rhs_evaluations += 1;
                 self.k1_valid = true;
                 // The step was good up to the event: keep its size as proposal.
@@ -410,6 +410,13 @@ impl<const N: usize> Integrator<N> {
     }
 }
 
+/// The right-hand side where a step starts afresh (after an input jump or an
+/// event): rare, so one out-of-line copy serves both places, while the stages
+/// of a step, which a system may inline, stay on the hot path.
+#[inline(never)]
+fn first_stage<const N: usize, S: HybridSystem<N>>(sys: &S, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+    sys.rhs(t, y, dy);
+}
 
 #[cfg(test)]
 mod tests {

@@ -555,7 +555,9 @@ impl HybridSystem<N_STATES> for Recorder<'_> {
 /// compiler cannot see), so the two cannot overlap and the trajectory is the
 /// plain run's. What such a run takes beyond the plain one is what its
 /// right-hand sides cost where the integrator evaluates them, with its caches
-/// and branch history, and not in a loop of their own.
+/// and branch history, and not in a loop of their own. The extra evaluation is
+/// a call of its own: inlined like the stages' own, it would double the step
+/// loop's code and time the instruction cache rather than the model.
 struct DoubledRhs<'a> {
     plant: &'a mut Plant,
     zero: f64,
@@ -563,9 +565,14 @@ struct DoubledRhs<'a> {
 
 impl DoubledRhs<'_> {
     fn first(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) -> [f64; N_STATES] {
-        self.plant.rhs(t, y, dy);
+        plant_rhs_call(self.plant, t, y, dy);
         std::array::from_fn(|i| y[i] + self.zero * dy[i])
     }
+}
+
+#[inline(never)]
+fn plant_rhs_call(plant: &Plant, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) {
+    plant.rhs(t, y, dy);
 }
 
 impl HybridSystem<N_STATES> for DoubledRhs<'_> {
@@ -629,6 +636,15 @@ fn per_call(samples: &[Sample], mut f: impl FnMut(&Sample)) -> Times {
     Times { wall: t.wall * 1e9 / calls, cpu: t.cpu * 1e9 / calls }
 }
 
+/// `Driveline::derivatives` as a call of its own. The library inlines the
+/// right-hand side into the integrator's stages; timed inlined into a loop of
+/// its own, the compiler would hoist the model's parameters out of the loop
+/// and time less than one evaluation's work.
+#[inline(never)]
+fn derivatives_call(d: &Driveline, s: &Sample, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) {
+    d.derivatives(s.t, y, &s.modes, &s.inputs, dy);
+}
+
 /// A model with the accepted states of one of its runs.
 struct States {
     driveline: Driveline,
@@ -639,7 +655,7 @@ impl States {
     fn rhs_cost(&self) -> Times {
         let mut dy = [0.0; N_STATES];
         per_call(&self.samples, |s| {
-            self.driveline.derivatives(s.t, &s.y, &s.modes, &s.inputs, &mut dy);
+            derivatives_call(&self.driveline, s, &s.y, &mut dy);
             black_box(&mut dy);
         })
     }
@@ -654,7 +670,7 @@ impl States {
         let zero = black_box(0.0);
         per_call(&self.samples, |s| {
             let y: [f64; N_STATES] = std::array::from_fn(|i| s.y[i] + zero * dy[i]);
-            self.driveline.derivatives(s.t, &y, &s.modes, &s.inputs, &mut dy);
+            derivatives_call(&self.driveline, s, &y, &mut dy);
         })
     }
 
