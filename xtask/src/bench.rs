@@ -748,7 +748,9 @@ struct ScenarioResult {
     /// Right-hand side timed as a dependent chain, and the run's share in it.
     rhs_chained: Vec<Times>,
     chained_share_wall: Summary,
-    /// Right-hand side timed in the run (doubled-evaluation run minus plain), and its share.
+    /// An extra, out-of-line right-hand side timed in the run (doubled-evaluation
+    /// run minus plain), and its share. The stages' own are inlined, and a call
+    /// costs the step loop more, so this overstates what they cost.
     in_situ_rhs: Summary,
     in_situ_share: Summary,
     share_cpu: Summary,
@@ -1123,8 +1125,9 @@ fn report(b: &Bench) -> String {
     t.row("cost of one right-hand side, dependent calls", "ns", rs.iter().map(|r| g(cost(&r.rhs_chained).wall.median)));
     t.row("  share of run time, right-hand sides so timed", "%", rs.iter().map(|r| g(100.0 * r.chained_share_wall.median)));
     t.row("  run time / time in right-hand sides so timed", "x", rs.iter().map(|r| g(1.0 / r.chained_share_wall.median)));
-    t.row("cost of one right-hand side in the run (library)", "ns", rs.iter().map(|r| g(r.in_situ_rhs.median)));
-    t.row("  from: doubled-evaluation run minus plain run", "", rs.iter().map(|_| String::new()));
+    t.row("cost of an extra right-hand side call in the run", "ns", rs.iter().map(|r| g(r.in_situ_rhs.median)));
+    t.row("  from: library run evaluating each twice, minus", "", rs.iter().map(|_| String::new()));
+    t.row("  the plain run (the extra call out of line)", "", rs.iter().map(|_| String::new()));
     t.row("  share of the library run", "%", rs.iter().map(|r| g(100.0 * r.in_situ_share.median)));
     t.row("  run time / time in right-hand sides so timed", "x", rs.iter().map(|r| g(1.0 / r.in_situ_share.median)));
     t.row("peak torque.finalDrive (max tip-in, min tip-out)", "N.m", rs.iter().map(|r| format!("{:.3}", r.accuracy.peak)));
