@@ -8,7 +8,7 @@ use crate::metrics::ClunkMetrics;
 use crate::model::driveline::FINAL_DRIVE;
 use crate::model::params::DampingModel;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
-use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, SolverError, Stats};
+use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, Method, SolverError, Stats};
 
 /// Impacts seen on each lash: a closing of the contact on either flank.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -177,6 +177,15 @@ pub struct SimulationState {
     pub last_contacts: [Contact; 4],
 }
 
+impl SimulationState {
+    /// The integrator where the snapshot left it, with the given settings.
+    fn integrator(&self, method: Method, rtol: f64, h_max: f64) -> Integrator<N_STATES> {
+        let mut solver = Integrator::from_parts(method, self.t, self.y, self.k1, self.h, self.err_old, rtol, self.stats);
+        solver.h_max = h_max;
+        solver
+    }
+}
+
 impl Plant {
     fn assemble(
         driveline: Driveline,
@@ -316,8 +325,7 @@ impl Simulation {
     pub fn restore(params: &Params, s: &SimulationState) -> Self {
         let driveline = Driveline::new(params);
         let plant = Plant::assemble(driveline, params, s.modes, s.inputs, s.impacts, s.metrics, s.last_contacts);
-        let mut solver = Integrator::from_parts(params.solver_method, s.t, s.y, s.k1, s.h, s.err_old, params.tolerance, s.stats);
-        solver.h_max = stability_step_limit(params);
+        let solver = s.integrator(params.solver_method, params.tolerance, stability_step_limit(params));
         Simulation { plant, solver }
     }
 
@@ -327,9 +335,7 @@ impl Simulation {
     pub fn rewind(&mut self, s: &SimulationState) {
         let plant = &mut self.plant;
         (plant.modes, plant.inputs, plant.impacts, plant.metrics, plant.last_contacts) = (s.modes, s.inputs, s.impacts, s.metrics, s.last_contacts);
-        let (method, rtol, h_max) = (self.solver.method, self.solver.rtol, self.solver.h_max);
-        self.solver = Integrator::from_parts(method, s.t, s.y, s.k1, s.h, s.err_old, rtol, s.stats);
-        self.solver.h_max = h_max;
+        self.solver = s.integrator(self.solver.method, self.solver.rtol, self.solver.h_max);
     }
 
     /// A tunable parameter changed: rebuild the model laws, keep the state.

@@ -87,6 +87,16 @@ pub struct Loads {
     pub rates: [f64; 6],
 }
 
+impl Loads {
+    /// The state derivative these loads give: deflection rates, then body
+    /// accelerations.
+    #[inline(always)]
+    pub fn write_derivatives(&self, dy: &mut [f64; N_STATES]) {
+        dy[..6].copy_from_slice(&self.rates);
+        dy[SPEED..].copy_from_slice(&self.accel);
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Driveline {
     pub params: Params,
@@ -322,7 +332,7 @@ impl Driveline {
                 self.clutch.friction_smoothed(y[0], rates[0], self.sigma, self.friction_velocity_scale)
             }
             ContactModel::Exact => match modes.friction {
-                Friction::Slip(s) => 0.5 * self.clutch.hysteresis_in(modes.stage) * f64::from(s),
+                Friction::Slip(s) => self.friction_capacity(modes) * f64::from(s),
                 Friction::Stick => self.sticking_friction(&tau),
             },
         };
@@ -348,14 +358,18 @@ impl Driveline {
     pub fn stick_demand(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs) -> (f64, f64) {
         let stick = Modes { friction: Friction::Stick, ..*modes };
         let loads = self.evaluate(t, y, &stick, inputs);
-        (loads.clutch_friction, 0.5 * self.clutch.hysteresis_in(modes.stage))
+        (loads.clutch_friction, self.friction_capacity(modes))
+    }
+
+    /// The clutch friction's magnitude while slipping, `H/2` of the stage.
+    #[inline]
+    fn friction_capacity(&self, modes: &Modes) -> f64 {
+        0.5 * self.clutch.hysteresis_in(modes.stage)
     }
 
     #[inline(always)]
     pub fn derivatives(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs, dy: &mut [f64; N_STATES]) {
-        let loads = self.evaluate(t, y, modes, inputs);
-        dy[..6].copy_from_slice(&loads.rates);
-        dy[SPEED..].copy_from_slice(&loads.accel);
+        self.evaluate(t, y, modes, inputs).write_derivatives(dy);
     }
 
     /// Modes consistent with a state (exact model); friction sticks when the
@@ -461,8 +475,7 @@ impl Driveline {
     #[inline(always)]
     pub fn derivatives_and_switching(&self, t: f64, y: &[f64; N_STATES], modes: &Modes, inputs: &Inputs, dy: &mut [f64; N_STATES], g: &mut [f64]) {
         let loads = self.evaluate(t, y, modes, inputs);
-        dy[..6].copy_from_slice(&loads.rates);
-        dy[SPEED..].copy_from_slice(&loads.accel);
+        loads.write_derivatives(dy);
         self.switching_with(y, modes, g, || loads.clutch_friction);
     }
 
@@ -496,7 +509,7 @@ impl Driveline {
                 g[12] = 1.0;
             }
             Friction::Stick => {
-                let (demand, capacity) = (stick_demand(), 0.5 * self.clutch.hysteresis_in(modes.stage));
+                let (demand, capacity) = (stick_demand(), self.friction_capacity(modes));
                 g[11] = capacity - demand;
                 g[12] = capacity + demand;
             }

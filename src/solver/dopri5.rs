@@ -2,7 +2,7 @@
 //! seven stages with FSAL, the 4th-order continuous extension.
 
 use super::{HybridSystem, MAX_EVENTS};
-use super::integrator::{DenseOutput, Scheme, Trial};
+use super::integrator::{end_stage, DenseOutput, Scheme, Trial};
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -98,10 +98,7 @@ impl<const N: usize> Scheme<N> for Dopri5 {
         for i in 0..N {
             y1[i] = y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        match events {
-            Some(g) => sys.rhs_and_events(t + h, y1, k7, g),
-            None => sys.rhs(t + h, y1, k7),
-        }
+        end_stage(sys, t + h, y1, k7, events);
         for i in 0..N {
             e[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         }

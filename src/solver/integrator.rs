@@ -29,7 +29,8 @@ impl Method {
     /// damping ratio `zeta` in [0, 1]: where the stability polynomial's
     /// modulus first exceeds 1, found on a grid of 0.02 and refined by
     /// bisection to 1e-9 (the lower, stable end is returned). A few hundred
-    /// polynomial evaluations: every FMU state restore computes it.
+    /// polynomial evaluations: every simulation built from parameters computes
+    /// it, so does an FMU state restore under changed parameters.
     pub fn stability_radius(self, zeta: f64) -> f64 {
         let zeta = zeta.clamp(0.0, 1.0);
         let unstable = self.unstable_on_ray(zeta);
@@ -416,6 +417,16 @@ impl<const N: usize> Integrator<N> {
 #[inline(never)]
 fn first_stage<const N: usize, S: HybridSystem<N>>(sys: &S, t: f64, y: &[f64; N], dy: &mut [f64; N]) {
     sys.rhs(t, y, dy);
+}
+
+/// The derivative at a trial step's end, with the switching functions there
+/// when the integrator asks for them (they share the evaluation).
+#[inline(always)]
+pub(super) fn end_stage<const N: usize, S: HybridSystem<N>>(sys: &S, t: f64, y1: &[f64; N], k_end: &mut [f64; N], events: Option<&mut [f64; MAX_EVENTS]>) {
+    match events {
+        Some(g) => sys.rhs_and_events(t, y1, k_end, g),
+        None => sys.rhs(t, y1, k_end),
+    }
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 //! right-hand sides.
 
 use super::{HybridSystem, MAX_EVENTS};
-use super::integrator::{DenseOutput, Scheme, Trial};
+use super::integrator::{end_stage, DenseOutput, Scheme, Trial};
 
 /// The RK4(3) pair.
 pub struct Rk43;
@@ -58,10 +58,7 @@ impl<const N: usize> Scheme<N> for Rk43 {
         for i in 0..N {
             y1[i] = y[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
-        match events {
-            Some(g) => sys.rhs_and_events(t + h, y1, k5, g),
-            None => sys.rhs(t + h, y1, k5),
-        }
+        end_stage(sys, t + h, y1, k5, events);
         for i in 0..N {
             e[i] = sixth * (k4[i] - k5[i]);
         }
