@@ -1,108 +1,21 @@
-//! The variable table: the one place where every FMI variable is declared with
-//! its value reference, name, causality, variability, unit, range, description
-//! and the Rust data it reads or writes. `modelDescription.xml` is generated from
-//! it and the FMI getters/setters dispatch through it.
+//! The variable table of DrivelineClunk: the one place where every FMI variable
+//! is declared with its value reference, name, causality, variability, unit,
+//! range, description and the Rust data it reads or writes.
+//! `modelDescription.xml` is generated from it and the FMI getters and setters
+//! dispatch through it. Value references are unique across types: Reals below
+//! 100 and from 300, Integers from 100 (outputs) and 1100 (parameters),
+//! Booleans from 150 and 1200.
 
+use std::sync::LazyLock;
+
+pub use clunk_fmi2::variables::{Access, Causality, Dependencies, VarType, Variability, Variable, VariableTable};
+
+use super::{Derived, DrivelineFmu, ENGINE_TORQUE, ROAD_DRAG};
 use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
 use crate::model::params::{ContactModel, DampingModel, Method, Params};
 use crate::simulation::Observation;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Independent,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Variability {
-    Fixed,
-    Tunable,
-    Discrete,
-    Continuous,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-}
-
-/// Which model input an input variable drives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum InputSlot {
-    EngineTorque = 0,
-    RoadDrag = 1,
-}
-
-/// Where a variable's value lives.
-#[derive(Clone, Copy)]
-pub enum Access {
-    Time,
-    Input { slot: InputSlot, start: f64 },
-    RealParam { get: fn(&Params) -> f64, set: fn(&mut Params, f64) },
-    IntParam { get: fn(&Params) -> i32, set: fn(&mut Params, i32) -> bool },
-    BoolParam { get: fn(&Params) -> bool, set: fn(&mut Params, bool) },
-    RealCalculated(fn(&Params) -> f64),
-    RealOutput(fn(&Observation, &Params) -> f64),
-    IntOutput(fn(&Observation) -> i32),
-    BoolOutput(fn(&Observation) -> bool),
-}
-
-#[derive(Clone, Copy)]
-pub struct Variable {
-    pub name: &'static str,
-    pub vr: u32,
-    pub causality: Causality,
-    pub variability: Variability,
-    pub unit: &'static str,
-    pub min: Option<f64>,
-    pub max: Option<f64>,
-    pub description: &'static str,
-    pub access: Access,
-}
-
-impl Variable {
-    pub fn var_type(&self) -> VarType {
-        match self.access {
-            Access::Time | Access::Input { .. } | Access::RealParam { .. } | Access::RealCalculated(_) | Access::RealOutput(_) => {
-                VarType::Real
-            }
-            Access::IntParam { .. } | Access::IntOutput(_) => VarType::Integer,
-            Access::BoolParam { .. } | Access::BoolOutput(_) => VarType::Boolean,
-        }
-    }
-
-    /// Start value as the model description states it (parameters and inputs).
-    pub fn start(&self) -> Option<String> {
-        let d = Params::default();
-        match self.access {
-            Access::Input { start, .. } => Some(fmt_real(start)),
-            Access::RealParam { get, .. } => Some(fmt_real(get(&d))),
-            Access::IntParam { get, .. } => Some(get(&d).to_string()),
-            Access::BoolParam { get, .. } => Some(get(&d).to_string()),
-            _ => None,
-        }
-    }
-
-    /// Allowed-range text for error messages.
-    pub fn range_text(&self) -> String {
-        match (self.min, self.max) {
-            (Some(a), Some(b)) => format!("[{a}, {b}]"),
-            (Some(a), None) => format!("[{a}, inf)"),
-            (None, Some(b)) => format!("(-inf, {b}]"),
-            (None, None) => "any finite value".into(),
-        }
-    }
-}
-
-/// Shortest text that reads back to the same f64.
-pub fn fmt_real(v: f64) -> String {
-    format!("{v:?}")
-}
+pub type V = Variable<DrivelineFmu>;
 
 const P: Causality = Causality::Parameter;
 const FIXED: Variability = Variability::Fixed;
@@ -110,7 +23,7 @@ const TUNABLE: Variability = Variability::Tunable;
 
 macro_rules! real_param {
     ($vr:expr, $name:expr, $field:ident, $var:expr, $unit:expr, $min:expr, $max:expr, $desc:expr) => {
-        Variable {
+        V {
             name: $name,
             vr: $vr,
             causality: P,
@@ -119,14 +32,16 @@ macro_rules! real_param {
             min: $min,
             max: $max,
             description: $desc,
-            access: Access::RealParam { get: |p| p.$field, set: |p, v| p.$field = v },
+            access: Access::RealParam { get: |p: &Params| p.$field, set: |p: &mut Params, v: f64| p.$field = v },
+            dependencies: Dependencies::Unstated,
+            derivative_of: None,
         }
     };
 }
 
 macro_rules! real_out {
     ($vr:expr, $name:expr, $unit:expr, $desc:expr, |$o:ident, $p:ident| $e:expr) => {
-        Variable {
+        V {
             name: $name,
             vr: $vr,
             causality: Causality::Output,
@@ -135,17 +50,19 @@ macro_rules! real_out {
             min: None,
             max: None,
             description: $desc,
-            access: Access::RealOutput(|$o, $p| {
+            access: Access::RealOutput(|$o: &Observation, $p: &Params| {
                 let _ = &$p;
                 $e
             }),
+            dependencies: Dependencies::On(STATES),
+            derivative_of: None,
         }
     };
 }
 
 macro_rules! int_out {
     ($vr:expr, $name:expr, $min:expr, $max:expr, $desc:expr, |$o:ident| $e:expr) => {
-        Variable {
+        V {
             name: $name,
             vr: $vr,
             causality: Causality::Output,
@@ -154,14 +71,16 @@ macro_rules! int_out {
             min: $min,
             max: $max,
             description: $desc,
-            access: Access::IntOutput(|$o| $e),
+            access: Access::IntOutput(|$o: &Observation| $e),
+            dependencies: Dependencies::On(STATES),
+            derivative_of: None,
         }
     };
 }
 
 macro_rules! calculated {
-    ($vr:expr, $name:expr, $unit:expr, $desc:expr, |$p:ident| $e:expr) => {
-        Variable {
+    ($vr:expr, $name:expr, $unit:expr, $desc:expr, |$d:ident, $p:ident| $e:expr) => {
+        V {
             name: $name,
             vr: $vr,
             causality: Causality::CalculatedParameter,
@@ -170,23 +89,110 @@ macro_rules! calculated {
             min: None,
             max: None,
             description: $desc,
-            access: Access::RealCalculated(|$p| $e),
+            access: Access::RealCalculated(|$d: &Derived, $p: &Params| {
+                let _ = (&$d, &$p);
+                $e
+            }),
+            dependencies: Dependencies::Unstated,
+            derivative_of: None,
         }
     };
 }
 
-const POS: Option<f64> = Some(0.0);
-fn modal_frequency(p: &Params, i: usize) -> f64 {
-    crate::linear::modes(p).elastic_frequencies_hz()[i]
+/// The continuous states, in the order of the state vector: the six element
+/// deflections, then the seven body speeds.
+pub const STATES: &[&str] = &[
+    "clutch.deflection",
+    "lash.inputSpline.displacement",
+    "lash.gear3.displacement",
+    "outputShaft.deflection",
+    "lash.finalDrive.displacement",
+    "lash.driveShaft.displacement",
+    "speed.engine",
+    "speed.clutchHub",
+    "speed.inputShaft",
+    "speed.outputShaftA",
+    "speed.outputShaftB",
+    "speed.differential",
+    "speed.wheels",
+];
+/// Their derivatives, in the same order.
+pub const DERIVATIVES: &[&str] = &[
+    "der(clutch.deflection)",
+    "der(lash.inputSpline.displacement)",
+    "der(lash.gear3.displacement)",
+    "der(outputShaft.deflection)",
+    "der(lash.finalDrive.displacement)",
+    "der(lash.driveShaft.displacement)",
+    "der(speed.engine)",
+    "der(speed.clutchHub)",
+    "der(speed.inputShaft)",
+    "der(speed.outputShaftA)",
+    "der(speed.outputShaftB)",
+    "der(speed.differential)",
+    "der(speed.wheels)",
+];
+
+/// What depends directly on an input besides the states: the engine torque
+/// acts on the engine and, through the clutch friction while it sticks, on the
+/// hub; the extra road drag acts on the wheels.
+const STATES_AND_ENGINE_TORQUE: &[&str] = &[
+    "clutch.deflection",
+    "lash.inputSpline.displacement",
+    "lash.gear3.displacement",
+    "outputShaft.deflection",
+    "lash.finalDrive.displacement",
+    "lash.driveShaft.displacement",
+    "speed.engine",
+    "speed.clutchHub",
+    "speed.inputShaft",
+    "speed.outputShaftA",
+    "speed.outputShaftB",
+    "speed.differential",
+    "speed.wheels",
+    "engineTorque",
+];
+const STATES_AND_ROAD_DRAG: &[&str] = &[
+    "clutch.deflection",
+    "lash.inputSpline.displacement",
+    "lash.gear3.displacement",
+    "outputShaft.deflection",
+    "lash.finalDrive.displacement",
+    "lash.driveShaft.displacement",
+    "speed.engine",
+    "speed.clutchHub",
+    "speed.inputShaft",
+    "speed.outputShaftA",
+    "speed.outputShaftB",
+    "speed.differential",
+    "speed.wheels",
+    "roadDragTorque",
+];
+/// Counters and metrics accumulate over the run: no direct dependency.
+const ACCUMULATED: &[&str] = &[];
+
+/// `v` with its direct dependencies stated.
+const fn depends_on(mut v: V, on: &'static [&'static str]) -> V {
+    v.dependencies = Dependencies::On(on);
+    v
 }
+
+/// `v` as the derivative of the continuous state `state`.
+const fn derivative(mut v: V, state: &'static str) -> V {
+    v.causality = Causality::Local;
+    v.derivative_of = Some(state);
+    v
+}
+
+const POS: Option<f64> = Some(0.0);
 
 /// Speed ratio from the engine to the differential, alpha_G alpha_D.
 fn overall_ratio(p: &Params) -> f64 {
     p.ratio_gear3() * p.ratio_final_drive()
 }
 
-pub static VARIABLES: &[Variable] = &[
-    Variable {
+pub static VARIABLES: &[V] = &[
+    V {
         name: "time",
         vr: 0,
         causality: Causality::Independent,
@@ -196,9 +202,11 @@ pub static VARIABLES: &[Variable] = &[
         max: None,
         description: "Simulation time",
         access: Access::Time,
+        dependencies: Dependencies::Unstated,
+        derivative_of: None,
     },
     // --- inputs ---------------------------------------------------------------
-    Variable {
+    V {
         name: "engineTorque",
         vr: 1,
         causality: Causality::Input,
@@ -207,9 +215,11 @@ pub static VARIABLES: &[Variable] = &[
         min: Some(-1000.0),
         max: Some(1000.0),
         description: "Mean engine torque on the engine + flywheel (firing pulses not modelled)",
-        access: Access::Input { slot: InputSlot::EngineTorque, start: -20.0 },
+        access: Access::Input { slot: ENGINE_TORQUE, start: -20.0 },
+        dependencies: Dependencies::Unstated,
+        derivative_of: None,
     },
-    Variable {
+    V {
         name: "roadDragTorque",
         vr: 2,
         causality: Causality::Input,
@@ -218,7 +228,9 @@ pub static VARIABLES: &[Variable] = &[
         min: Some(-1.0e5),
         max: Some(1.0e5),
         description: "Extra resisting torque at the wheels, added to the internal road-load model",
-        access: Access::Input { slot: InputSlot::RoadDrag, start: 0.0 },
+        access: Access::Input { slot: ROAD_DRAG, start: 0.0 },
+        dependencies: Dependencies::Unstated,
+        derivative_of: None,
     },
     // --- outputs: speeds -------------------------------------------------------
     real_out!(10, "speed.engine", "rad/s", "Engine + flywheel speed", |o, p| o.speed[0]),
@@ -235,13 +247,13 @@ pub static VARIABLES: &[Variable] = &[
     real_out!(19, "speedReferred.differential", "rad/s", "Differential speed referred to the engine, alpha_G alpha_D w_DF",
         |o, p| o.speed[5] * overall_ratio(p)),
     // --- outputs: loads --------------------------------------------------------
-    real_out!(30, "torque.engine", "N.m", "Engine torque applied (input, interpolated within a step)", |o, p| o
+    depends_on(real_out!(30, "torque.engine", "N.m", "Engine torque applied (input, interpolated within a step)", |o, p| o
         .loads
-        .engine_torque),
-    real_out!(31, "torque.clutch", "N.m", "Clutch damper torque T_C = T_S + T_H", |o, p| o.loads.element[0]),
-    real_out!(32, "torque.clutchFriction", "N.m", "Clutch hysteresis (friction) torque T_H", |o, p| o
+        .engine_torque), STATES_AND_ENGINE_TORQUE),
+    depends_on(real_out!(31, "torque.clutch", "N.m", "Clutch damper torque T_C = T_S + T_H", |o, p| o.loads.element[0]), STATES_AND_ENGINE_TORQUE),
+    depends_on(real_out!(32, "torque.clutchFriction", "N.m", "Clutch hysteresis (friction) torque T_H", |o, p| o
         .loads
-        .clutch_friction),
+        .clutch_friction), STATES_AND_ENGINE_TORQUE),
     real_out!(33, "torque.inputSpline", "N.m", "Input hub-spline torque T_IS", |o, p| o.loads.element[1]),
     real_out!(34, "force.gear3", "N", "3rd-gear mesh force F_G along the line of action", |o, p| o.loads.element[2]),
     real_out!(35, "torque.outputShaft", "N.m", "Output shaft torque T_OS", |o, p| o.loads.element[3]),
@@ -255,10 +267,10 @@ pub static VARIABLES: &[Variable] = &[
     real_out!(42, "drag.engineReferred", "N.m", "Transaxle drag referred to the engine T_RT", |o, p| o.loads.drag[0]
         + o.loads.drag[1] / p.ratio_gear3()
         + o.loads.drag[2] / overall_ratio(p)),
-    real_out!(43, "torque.roadLoad", "N.m", "Road load at the wheels T_D4 (internal model + roadDragTorque)", |o, p| o
+    depends_on(real_out!(43, "torque.roadLoad", "N.m", "Road load at the wheels T_D4 (internal model + roadDragTorque)", |o, p| o
         .loads
-        .road),
-    real_out!(50, "accel.engine", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[0]),
+        .road), STATES_AND_ROAD_DRAG),
+    depends_on(real_out!(50, "accel.engine", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[0]), STATES_AND_ENGINE_TORQUE),
     real_out!(51, "accel.differential", "rad/s2", "Differential angular acceleration", |o, p| o.loads.accel[5]),
     // --- outputs: deflections ----------------------------------------------------
     real_out!(60, "clutch.deflection", "rad", "Clutch damper deflection theta_EF - theta_C", |o, p| o.clutch_deflection),
@@ -276,59 +288,86 @@ pub static VARIABLES: &[Variable] = &[
         .lash_displacement[GEAR3]
         / p.gear3_radius_input
         + p.ratio_gear3() * (o.output_shaft_deflection + o.lash_displacement[FINAL_DRIVE] / p.final_drive_radius_pinion)),
+    real_out!(66, "outputShaft.deflection", "rad", "Output shaft twist theta_OSa - theta_OSb", |o, p| o.output_shaft_deflection),
+    // --- derivatives of the continuous states (Model Exchange) ----------------------
+    derivative(real_out!(80, "der(clutch.deflection)", "rad/s", "Rate of the clutch damper deflection", |o, p| o.loads.rates[0]), "clutch.deflection"),
+    derivative(real_out!(81, "der(lash.inputSpline.displacement)", "rad/s", "Rate of the hub-spline displacement", |o, p| o.loads.rates[1]),
+        "lash.inputSpline.displacement"),
+    derivative(real_out!(82, "der(lash.gear3.displacement)", "m/s", "Rate of the 3rd-gear mesh displacement", |o, p| o.loads.rates[2]),
+        "lash.gear3.displacement"),
+    derivative(real_out!(83, "der(outputShaft.deflection)", "rad/s", "Rate of the output shaft twist", |o, p| o.loads.rates[3]),
+        "outputShaft.deflection"),
+    derivative(real_out!(84, "der(lash.finalDrive.displacement)", "m/s", "Rate of the final-drive mesh displacement", |o, p| o.loads.rates[4]),
+        "lash.finalDrive.displacement"),
+    derivative(real_out!(85, "der(lash.driveShaft.displacement)", "rad/s", "Rate of the drive-shaft displacement", |o, p| o.loads.rates[5]),
+        "lash.driveShaft.displacement"),
+    derivative(depends_on(real_out!(86, "der(speed.engine)", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[0]),
+        STATES_AND_ENGINE_TORQUE), "speed.engine"),
+    derivative(depends_on(real_out!(87, "der(speed.clutchHub)", "rad/s2", "Clutch hub angular acceleration", |o, p| o.loads.accel[1]),
+        STATES_AND_ENGINE_TORQUE), "speed.clutchHub"),
+    derivative(real_out!(88, "der(speed.inputShaft)", "rad/s2", "Input shaft angular acceleration", |o, p| o.loads.accel[2]), "speed.inputShaft"),
+    derivative(real_out!(89, "der(speed.outputShaftA)", "rad/s2", "Output shaft (3rd-gear part) angular acceleration", |o, p| o.loads.accel[3]),
+        "speed.outputShaftA"),
+    derivative(real_out!(90, "der(speed.outputShaftB)", "rad/s2", "Output shaft (pinion part) angular acceleration", |o, p| o.loads.accel[4]),
+        "speed.outputShaftB"),
+    derivative(real_out!(91, "der(speed.differential)", "rad/s2", "Differential angular acceleration", |o, p| o.loads.accel[5]),
+        "speed.differential"),
+    derivative(depends_on(real_out!(92, "der(speed.wheels)", "rad/s2", "Wheels + vehicle angular acceleration", |o, p| o.loads.accel[6]),
+        STATES_AND_ROAD_DRAG), "speed.wheels"),
     // --- outputs: clunk metrics (definitions in crate::metrics) ---------------------
-    real_out!(70, "clunk.Q1", "rpm", "Q1: largest speed change of the engine-referred differential over a final-drive impact pulse (at most clunk.impactWindow)",
-        |o, p| o.metrics.q1()),
-    real_out!(71, "clunk.Q2", "rad/s2", "Q2: peak-to-peak differential acceleration since clunk.windowStart", |o, p| o.metrics.q2()),
-    real_out!(72, "clunk.Q3", "N.m", "Q3: largest first peak of the final-drive torque |R_DF F_D| over an impact pulse (at most clunk.impactWindow)", |o, p| o
+    depends_on(real_out!(70, "clunk.Q1", "rpm", "Q1: largest speed change of the engine-referred differential over a final-drive impact pulse (at most clunk.impactWindow)",
+        |o, p| o.metrics.q1()), ACCUMULATED),
+    depends_on(real_out!(71, "clunk.Q2", "rad/s2", "Q2: peak-to-peak differential acceleration since clunk.windowStart", |o, p| o.metrics.q2()), ACCUMULATED),
+    depends_on(real_out!(72, "clunk.Q3", "N.m", "Q3: largest first peak of the final-drive torque |R_DF F_D| over an impact pulse (at most clunk.impactWindow)", |o, p| o
         .metrics
-        .q3()),
-    int_out!(40, "clunk.Q4", Some(0.0), Some(4.0), "Q4: nature of the final-drive impacts: 0 none, 1 S(1), 2 S(m), 3 D(1), 4 D(m)",
-        |o| o.metrics.q4() as i32),
-    int_out!(41, "clunk.impacts", Some(0.0), None, "Final-drive impacts since clunk.windowStart", |o| sat(o.metrics.impacts())),
+        .q3()), ACCUMULATED),
+    depends_on(int_out!(140, "clunk.Q4", Some(0.0), Some(4.0), "Q4: nature of the final-drive impacts: 0 none, 1 S(1), 2 S(m), 3 D(1), 4 D(m)",
+        |o| o.metrics.q4() as i32), ACCUMULATED),
+    depends_on(int_out!(141, "clunk.impacts", Some(0.0), None, "Final-drive impacts since clunk.windowStart", |o| sat(o.metrics.impacts())), ACCUMULATED),
     // --- integer outputs -----------------------------------------------------------
-    int_out!(10, "lash.inputSpline.contact", Some(-1.0), Some(1.0), "Hub-spline contact: -1 coast flank, 0 free, +1 drive flank",
+    int_out!(110, "lash.inputSpline.contact", Some(-1.0), Some(1.0), "Hub-spline contact: -1 coast flank, 0 free, +1 drive flank",
         |o| o.contact[INPUT_SPLINE].as_i32()),
-    int_out!(11, "lash.gear3.contact", Some(-1.0), Some(1.0), "3rd-gear contact: -1 coast flank, 0 free, +1 drive flank",
+    int_out!(111, "lash.gear3.contact", Some(-1.0), Some(1.0), "3rd-gear contact: -1 coast flank, 0 free, +1 drive flank",
         |o| o.contact[GEAR3].as_i32()),
-    int_out!(12, "lash.finalDrive.contact", Some(-1.0), Some(1.0), "Final-drive contact: -1 coast flank, 0 free, +1 drive flank",
+    int_out!(112, "lash.finalDrive.contact", Some(-1.0), Some(1.0), "Final-drive contact: -1 coast flank, 0 free, +1 drive flank",
         |o| o.contact[FINAL_DRIVE].as_i32()),
-    int_out!(13, "lash.driveShaft.contact", Some(-1.0), Some(1.0), "Drive-shaft spline contact: -1 coast flank, 0 free, +1 drive flank",
+    int_out!(113, "lash.driveShaft.contact", Some(-1.0), Some(1.0), "Drive-shaft spline contact: -1 coast flank, 0 free, +1 drive flank",
         |o| o.contact[DRIVE_SHAFT].as_i32()),
-    int_out!(20, "lash.inputSpline.impacts", Some(0.0), None, "Contact closings (impacts) across the hub spline since the start",
-        |o| sat(o.impacts.count[INPUT_SPLINE])),
-    int_out!(21, "lash.gear3.impacts", Some(0.0), None, "Contact closings (impacts) in the 3rd gear since the start",
-        |o| sat(o.impacts.count[GEAR3])),
-    int_out!(22, "lash.finalDrive.impacts", Some(0.0), None, "Contact closings (impacts) in the final drive since the start",
-        |o| sat(o.impacts.count[FINAL_DRIVE])),
-    int_out!(23, "lash.driveShaft.impacts", Some(0.0), None, "Contact closings (impacts) across the drive-shaft spline since the start",
-        |o| sat(o.impacts.count[DRIVE_SHAFT])),
-    int_out!(30, "solver.steps", Some(0.0), None, "Accepted integration steps since the start", |o| sat64(o.stats.accepted_steps)),
-    int_out!(31, "solver.rhsEvaluations", Some(0.0), None, "Right-hand-side evaluations since the start",
-        |o| sat64(o.stats.rhs_evaluations)),
-    int_out!(32, "solver.events", Some(0.0), None, "Located switching events since the start", |o| sat64(o.stats.events)),
-    Variable {
+    depends_on(int_out!(120, "lash.inputSpline.impacts", Some(0.0), None, "Contact closings (impacts) across the hub spline since the start",
+        |o| sat(o.impacts.count[INPUT_SPLINE])), ACCUMULATED),
+    depends_on(int_out!(121, "lash.gear3.impacts", Some(0.0), None, "Contact closings (impacts) in the 3rd gear since the start",
+        |o| sat(o.impacts.count[GEAR3])), ACCUMULATED),
+    depends_on(int_out!(122, "lash.finalDrive.impacts", Some(0.0), None, "Contact closings (impacts) in the final drive since the start",
+        |o| sat(o.impacts.count[FINAL_DRIVE])), ACCUMULATED),
+    depends_on(int_out!(123, "lash.driveShaft.impacts", Some(0.0), None, "Contact closings (impacts) across the drive-shaft spline since the start",
+        |o| sat(o.impacts.count[DRIVE_SHAFT])), ACCUMULATED),
+    depends_on(int_out!(130, "solver.steps", Some(0.0), None, "Accepted integration steps since the start", |o| sat64(o.stats.accepted_steps)), ACCUMULATED),
+    depends_on(int_out!(131, "solver.rhsEvaluations", Some(0.0), None, "Right-hand-side evaluations since the start",
+        |o| sat64(o.stats.rhs_evaluations)), ACCUMULATED),
+    depends_on(int_out!(132, "solver.events", Some(0.0), None, "Located switching events since the start", |o| sat64(o.stats.events)), ACCUMULATED),
+    V {
         name: "clutch.sticking",
-        vr: 10,
+        vr: 150,
         causality: Causality::Output,
         variability: Variability::Discrete,
         unit: "",
         min: None,
         max: None,
         description: "Clutch damper friction sticking (exact contact model)",
-        access: Access::BoolOutput(|o| o.clutch_sticking),
+        access: Access::BoolOutput(|o: &Observation| o.clutch_sticking),
+        dependencies: Dependencies::On(STATES),
+        derivative_of: None,
     },
     // --- calculated parameters -------------------------------------------------------
-    calculated!(300, "inertia.wheelsVehicle", "kg.m2", "Wheels + vehicle inertia I_WV = I_wheels + m r_w^2", |p| p
-        .inertia_wheels_vehicle()),
-    calculated!(301, "ratio.gear3", "1", "3rd-gear ratio alpha_G = R_3O / R_3I", |p| p.ratio_gear3()),
-    calculated!(302, "ratio.finalDrive", "1", "Final-drive ratio alpha_D = R_DF / R_FD", |p| p.ratio_final_drive()),
-    calculated!(310, "modal.f1", "Hz", "1st elastic natural frequency of the linearised model (surging)", |p| modal_frequency(p, 0)),
-    calculated!(311, "modal.f2", "Hz", "2nd elastic natural frequency (gearbox mode)", |p| modal_frequency(p, 1)),
-    calculated!(312, "modal.f3", "Hz", "3rd elastic natural frequency (clutch-hub mode)", |p| modal_frequency(p, 2)),
-    calculated!(313, "modal.f4", "Hz", "4th elastic natural frequency", |p| modal_frequency(p, 3)),
-    calculated!(314, "modal.f5", "Hz", "5th elastic natural frequency", |p| modal_frequency(p, 4)),
-    calculated!(315, "modal.f6", "Hz", "6th elastic natural frequency", |p| modal_frequency(p, 5)),
+    calculated!(300, "inertia.wheelsVehicle", "kg.m2", "Wheels + vehicle inertia I_WV = I_wheels + m r_w^2", |d, p| p.inertia_wheels_vehicle()),
+    calculated!(301, "ratio.gear3", "1", "3rd-gear ratio alpha_G = R_3O / R_3I", |d, p| p.ratio_gear3()),
+    calculated!(302, "ratio.finalDrive", "1", "Final-drive ratio alpha_D = R_DF / R_FD", |d, p| p.ratio_final_drive()),
+    calculated!(310, "modal.f1", "Hz", "1st elastic natural frequency of the linearised model (surging)", |d, p| d.modal_frequencies_hz[0]),
+    calculated!(311, "modal.f2", "Hz", "2nd elastic natural frequency (gearbox mode)", |d, p| d.modal_frequencies_hz[1]),
+    calculated!(312, "modal.f3", "Hz", "3rd elastic natural frequency (clutch-hub mode)", |d, p| d.modal_frequencies_hz[2]),
+    calculated!(313, "modal.f4", "Hz", "4th elastic natural frequency", |d, p| d.modal_frequencies_hz[3]),
+    calculated!(314, "modal.f5", "Hz", "5th elastic natural frequency", |d, p| d.modal_frequencies_hz[4]),
+    calculated!(315, "modal.f6", "Hz", "6th elastic natural frequency", |d, p| d.modal_frequencies_hz[5]),
     // --- parameters: inertias ---------------------------------------------------------
     real_param!(1000, "inertia.engine", inertia_engine, FIXED, "kg.m2", Some(1e-4), Some(10.0), "Engine + flywheel inertia I_EF"),
     real_param!(1001, "inertia.clutchHub", inertia_clutch_hub, FIXED, "kg.m2", Some(1e-6), Some(1.0), "Clutch hub + driven disc inertia I_C"),
@@ -400,9 +439,9 @@ pub static VARIABLES: &[Variable] = &[
         "Time from which the clunk metrics are measured (set it to the start of the torque event)"),
     real_param!(1071, "clunk.impactWindow", clunk_impact_window, FIXED, "s", Some(1e-5), Some(1.0),
         "Longest impact pulse: Q1 and Q3 are taken over each pulse, ended here at the latest"),
-    Variable {
+    V {
         name: "contact.model",
-        vr: 1000,
+        vr: 1100,
         causality: P,
         variability: FIXED,
         unit: "",
@@ -410,8 +449,8 @@ pub static VARIABLES: &[Variable] = &[
         max: Some(1.0),
         description: "Contact laws: 0 exact piecewise with located switching points, 1 smoothed with sigma (paper)",
         access: Access::IntParam {
-            get: |p| p.contact_model as i32,
-            set: |p, v| {
+            get: |p: &Params| p.contact_model as i32,
+            set: |p: &mut Params, v: i32| {
                 p.contact_model = match v {
                     0 => ContactModel::Exact,
                     1 => ContactModel::Smoothed,
@@ -420,10 +459,12 @@ pub static VARIABLES: &[Variable] = &[
                 true
             },
         },
+        dependencies: Dependencies::Unstated,
+        derivative_of: None,
     },
-    Variable {
+    V {
         name: "damping.model",
-        vr: 1001,
+        vr: 1101,
         causality: P,
         variability: FIXED,
         unit: "",
@@ -431,8 +472,8 @@ pub static VARIABLES: &[Variable] = &[
         max: Some(1.0),
         description: "Damping: 0 constant modal matrix of the linearised model (paper), 1 element dampers acting in contact only",
         access: Access::IntParam {
-            get: |p| p.damping_model as i32,
-            set: |p, v| {
+            get: |p: &Params| p.damping_model as i32,
+            set: |p: &mut Params, v: i32| {
                 p.damping_model = match v {
                     0 => DampingModel::ModalConstant,
                     1 => DampingModel::ElementContact,
@@ -441,10 +482,12 @@ pub static VARIABLES: &[Variable] = &[
                 true
             },
         },
+        dependencies: Dependencies::Unstated,
+        derivative_of: None,
     },
-    Variable {
+    V {
         name: "solver.method",
-        vr: 1002,
+        vr: 1102,
         causality: P,
         variability: FIXED,
         unit: "",
@@ -452,8 +495,8 @@ pub static VARIABLES: &[Variable] = &[
         max: Some(1.0),
         description: "Integration method: 0 RK4(3), 4 right-hand sides per step, the faster at the default tolerance; 1 Dormand-Prince 5(4), 6 per step, the faster from about 1e-7 down",
         access: Access::IntParam {
-            get: |p| p.solver_method as i32,
-            set: |p, v| {
+            get: |p: &Params| p.solver_method as i32,
+            set: |p: &mut Params, v: i32| {
                 p.solver_method = match v {
                     0 => Method::Rk43,
                     1 => Method::Dopri5,
@@ -462,17 +505,21 @@ pub static VARIABLES: &[Variable] = &[
                 true
             },
         },
+        dependencies: Dependencies::Unstated,
+        derivative_of: None,
     },
-    Variable {
+    V {
         name: "road.enabled",
-        vr: 1000,
+        vr: 1200,
         causality: P,
         variability: FIXED,
         unit: "",
         min: None,
         max: None,
         description: "Internal road-load model on (roadDragTorque is always added)",
-        access: Access::BoolParam { get: |p| p.road_load_enabled, set: |p, v| p.road_load_enabled = v },
+        access: Access::BoolParam { get: |p: &Params| p.road_load_enabled, set: |p: &mut Params, v: bool| p.road_load_enabled = v },
+        dependencies: Dependencies::Unstated,
+        derivative_of: None,
     },
 ];
 
@@ -484,39 +531,18 @@ fn sat64(v: u64) -> i32 {
     i32::try_from(v).unwrap_or(i32::MAX)
 }
 
-/// Index into `VARIABLES` of the variable of a type with a value reference.
-pub fn find(var_type: VarType, vr: u32) -> Option<&'static Variable> {
-    // Per type, a table from value reference to position, built on first use:
-    // a lookup costs one index, whatever the number of variables.
-    static INDEX: std::sync::OnceLock<[Vec<Option<u16>>; 3]> = std::sync::OnceLock::new();
-    let index = INDEX.get_or_init(|| {
-        let mut index: [Vec<Option<u16>>; 3] = Default::default();
-        for (i, v) in VARIABLES.iter().enumerate() {
-            let table = &mut index[v.var_type() as usize];
-            let at = v.vr as usize;
-            if table.len() <= at {
-                table.resize(at + 1, None);
-            }
-            table[at] = Some(i as u16);
-        }
-        index
-    });
-    let at = index[var_type as usize].get(vr as usize).copied().flatten()?;
-    Some(&VARIABLES[at as usize])
-}
+pub static TABLE: LazyLock<VariableTable<DrivelineFmu>> = LazyLock::new(|| VariableTable::new(VARIABLES));
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::collections::HashSet;
 
     #[test]
-    fn names_and_value_references_are_unique() {
-        let mut names = HashSet::new();
-        let mut refs = HashSet::new();
+    fn the_table_indexes_with_unique_names_and_value_references() {
+        // VariableTable::new stops on a duplicate name or reference.
+        assert_eq!(TABLE.variables.len(), VARIABLES.len());
         for v in VARIABLES {
-            assert!(names.insert(v.name), "duplicate name {}", v.name);
-            assert!(refs.insert((v.vr, v.var_type() as u8)), "duplicate vr {} for {}", v.vr, v.name);
+            assert_eq!(TABLE.find(v.vr).map(|w| w.name), Some(v.name));
         }
     }
 
@@ -545,10 +571,10 @@ mod tests {
                 // ...and nothing else: every other parameter keeps its default
                 let d = Params::default();
                 for w in VARIABLES {
-                    if let Access::RealParam { get: g2, .. } = w.access {
-                        if w.name != v.name {
-                            assert_eq!(g2(&p), g2(&d), "setting {} changed {}", v.name, w.name);
-                        }
+                    if let Access::RealParam { get: g2, .. } = w.access
+                        && w.name != v.name
+                    {
+                        assert_eq!(g2(&p), g2(&d), "setting {} changed {}", v.name, w.name);
                     }
                 }
             }

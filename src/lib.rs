@@ -6,10 +6,9 @@
 //! - [`solver`]: adaptive embedded Runge–Kutta pairs (RK4(3), Dormand–Prince 5(4)) with event location;
 //! - [`linear`]: linearised model, modes, modal damping;
 //! - [`simulation`]: a running driveline (model + integrator);
-//! - `fmi2`: the C ABI adapter.
+//! - [`fmu`]: the driveline served through the shared FMI 2.0 layer.
 
-#[allow(non_upper_case_globals)]
-pub mod fmi2;
+pub mod fmu;
 pub mod linear;
 pub mod metrics;
 pub mod model;

@@ -99,22 +99,28 @@ impl TorqueEvent {
     /// `"time","engineTorque","roadDragTorque"`, then breakpoints for an
     /// importer that interpolates linearly, from 0 to `stop_time` [s]. A step is
     /// two rows at the same time; the exponential is sampled every `sample` [s].
+    ///
+    /// Every corner of a ramp or exponential is written twice, at the same time
+    /// with the same value. Importers read a repeated time as an input event
+    /// and restart their integration there; without it, a Model Exchange host
+    /// that evaluates its inputs only at its own step ends (as fmpy does) can
+    /// hold the value from before the corner across a long quiet-phase step.
     pub fn input_csv(&self, stop_time: f64, sample: f64) -> String {
         assert!(stop_time > self.start && sample > 0.0, "the file must cover the event");
-        let mut times = vec![0.0, self.start];
+        let (start, before, after) = (self.start, self.initial_torque(), self.final_torque());
+        let mut rows = vec![(0.0, before), (start, before)];
         match self.shape {
-            Shape::Step => times.push(self.start),
-            Shape::Ramp => times.push(self.start + SHAPE_TIME),
+            Shape::Step => rows.push((start, after)),
+            Shape::Ramp => rows.extend([(start, before), (start + SHAPE_TIME, after), (start + SHAPE_TIME, after)]),
             Shape::Exponential => {
-                let samples = ((stop_time - self.start) / sample).round() as usize;
-                times.extend((1..samples).map(|k| self.start + k as f64 * sample));
+                rows.push((start, before));
+                let samples = ((stop_time - start) / sample).round() as usize;
+                rows.extend((1..samples).map(|k| start + k as f64 * sample).map(|t| (t, self.torque(t).0)));
             }
         }
-        times.push(stop_time);
+        rows.push((stop_time, self.torque(stop_time).0));
         let mut csv = String::from("\"time\",\"engineTorque\",\"roadDragTorque\"\n");
-        for (i, &t) in times.iter().enumerate() {
-            // The second row at the step time carries the value after the step.
-            let torque = if i == 1 { self.initial_torque() } else { self.torque(t).0 };
+        for (t, torque) in rows {
             // Times to the nanosecond: 0.103, not 0.10300000000000001.
             let t = (t * 1e9).round() / 1e9;
             csv.push_str(&format!("{t},{torque},0\n"));

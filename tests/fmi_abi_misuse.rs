@@ -15,10 +15,10 @@ use std::ffi::CString;
 use std::ptr::{null, null_mut};
 use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
 
-use driveline_clunk::fmi2::exports::*;
-use driveline_clunk::fmi2::model_description::GUID;
-use driveline_clunk::fmi2::types::*;
-use driveline_clunk::fmi2::variables::{Causality, VARIABLES, VarType, Variability};
+use driveline_clunk::fmu::exports::*;
+use driveline_clunk::fmu::GUID;
+use driveline_clunk::fmu::types::*;
+use driveline_clunk::fmu::variables::{Causality, VARIABLES, VarType, Variability};
 
 // --- bytes allocated and not yet freed, per thread ------------------------------------
 
@@ -432,14 +432,12 @@ fn instantiate_refuses_a_null_guid() {
 }
 
 #[test]
-fn instantiate_refuses_model_exchange_and_unknown_types() {
+fn instantiate_refuses_an_unknown_type() {
     let _guard = shared();
-    for fmu_type in [fmi2ModelExchange, 7] {
-        let (c, log) = instantiate_raw(c"model exchange".as_ptr(), fmu_type, guid().as_ptr());
-        assert!(c.is_null(), "fmuType {fmu_type}");
-        let log = log.lock().unwrap();
-        assert!(log.iter().any(|l| l.status == fmi2Error && l.message.contains("Co-Simulation only")), "{log:?}");
-    }
+    let (c, log) = instantiate_raw(c"unknown type".as_ptr(), 7, guid().as_ptr());
+    assert!(c.is_null());
+    let log = log.lock().unwrap();
+    assert!(log.iter().any(|l| l.status == fmi2Error && l.message.contains("neither fmi2ModelExchange")), "{log:?}");
 }
 
 #[test]
@@ -553,12 +551,12 @@ fn a_value_reference_of_another_type_is_refused() {
     let mut n = 0;
     let mut x = 0.0;
     unsafe {
-        fmu.rejected(fmi2GetInteger(fmu.c, &torque, 1, &mut n), "fmi2GetInteger", "unknown value reference");
-        fmu.rejected(fmi2SetInteger(fmu.c, &torque, 1, &n), "fmi2SetInteger", "unknown value reference");
-        fmu.rejected(fmi2GetBoolean(fmu.c, &torque, 1, &mut n), "fmi2GetBoolean", "unknown value reference");
-        fmu.rejected(fmi2SetBoolean(fmu.c, &torque, 1, &n), "fmi2SetBoolean", "unknown value reference");
-        fmu.rejected(fmi2GetReal(fmu.c, &impacts, 1, &mut x), "fmi2GetReal", "unknown value reference");
-        fmu.rejected(fmi2SetReal(fmu.c, &impacts, 1, &x), "fmi2SetReal", "unknown value reference");
+        fmu.rejected(fmi2GetInteger(fmu.c, &torque, 1, &mut n), "fmi2GetInteger", "of type");
+        fmu.rejected(fmi2SetInteger(fmu.c, &torque, 1, &n), "fmi2SetInteger", "of type");
+        fmu.rejected(fmi2GetBoolean(fmu.c, &torque, 1, &mut n), "fmi2GetBoolean", "of type");
+        fmu.rejected(fmi2SetBoolean(fmu.c, &torque, 1, &n), "fmi2SetBoolean", "of type");
+        fmu.rejected(fmi2GetReal(fmu.c, &impacts, 1, &mut x), "fmi2GetReal", "of type");
+        fmu.rejected(fmi2SetReal(fmu.c, &impacts, 1, &x), "fmi2SetReal", "of type");
     }
     fmu.keeps_stepping();
 }
@@ -840,16 +838,16 @@ fn model_exchange_and_unsupported_functions_are_refused() {
     let mut s: fmi2String = null();
     let mut n = 0;
     unsafe {
-        fmu.rejected(fmi2EnterEventMode(fmu.c), "fmi2EnterEventMode", "Co-Simulation FMU");
-        fmu.rejected(fmi2NewDiscreteStates(fmu.c, &mut event_info), "fmi2NewDiscreteStates", "Co-Simulation FMU");
-        fmu.rejected(fmi2EnterContinuousTimeMode(fmu.c), "fmi2EnterContinuousTimeMode", "Co-Simulation FMU");
-        fmu.rejected(fmi2CompletedIntegratorStep(fmu.c, fmi2True, &mut flag, &mut flag), "fmi2CompletedIntegratorStep", "Co-Simulation FMU");
-        fmu.rejected(fmi2SetTime(fmu.c, 1.0), "fmi2SetTime", "Co-Simulation FMU");
-        fmu.rejected(fmi2SetContinuousStates(fmu.c, x.as_ptr(), 4), "fmi2SetContinuousStates", "Co-Simulation FMU");
-        fmu.rejected(fmi2GetDerivatives(fmu.c, x.as_mut_ptr(), 4), "fmi2GetDerivatives", "Co-Simulation FMU");
-        fmu.rejected(fmi2GetEventIndicators(fmu.c, x.as_mut_ptr(), 4), "fmi2GetEventIndicators", "Co-Simulation FMU");
-        fmu.rejected(fmi2GetContinuousStates(fmu.c, x.as_mut_ptr(), 4), "fmi2GetContinuousStates", "Co-Simulation FMU");
-        fmu.rejected(fmi2GetNominalsOfContinuousStates(fmu.c, x.as_mut_ptr(), 4), "fmi2GetNominalsOfContinuousStates", "Co-Simulation FMU");
+        fmu.rejected(fmi2EnterEventMode(fmu.c), "fmi2EnterEventMode", "is a Model Exchange function");
+        fmu.rejected(fmi2NewDiscreteStates(fmu.c, &mut event_info), "fmi2NewDiscreteStates", "is a Model Exchange function");
+        fmu.rejected(fmi2EnterContinuousTimeMode(fmu.c), "fmi2EnterContinuousTimeMode", "is a Model Exchange function");
+        fmu.rejected(fmi2CompletedIntegratorStep(fmu.c, fmi2True, &mut flag, &mut flag), "fmi2CompletedIntegratorStep", "is a Model Exchange function");
+        fmu.rejected(fmi2SetTime(fmu.c, 1.0), "fmi2SetTime", "is a Model Exchange function");
+        fmu.rejected(fmi2SetContinuousStates(fmu.c, x.as_ptr(), 4), "fmi2SetContinuousStates", "is a Model Exchange function");
+        fmu.rejected(fmi2GetDerivatives(fmu.c, x.as_mut_ptr(), 4), "fmi2GetDerivatives", "is a Model Exchange function");
+        fmu.rejected(fmi2GetEventIndicators(fmu.c, x.as_mut_ptr(), 4), "fmi2GetEventIndicators", "is a Model Exchange function");
+        fmu.rejected(fmi2GetContinuousStates(fmu.c, x.as_mut_ptr(), 4), "fmi2GetContinuousStates", "is a Model Exchange function");
+        fmu.rejected(fmi2GetNominalsOfContinuousStates(fmu.c, x.as_mut_ptr(), 4), "fmi2GetNominalsOfContinuousStates", "is a Model Exchange function");
         fmu.rejected(fmi2GetDirectionalDerivative(fmu.c, &vr, 1, &vr, 1, x.as_ptr(), x.as_mut_ptr()), "fmi2GetDirectionalDerivative", "not supported");
         fmu.rejected(fmi2GetRealOutputDerivatives(fmu.c, &vr, 1, &1, x.as_mut_ptr()), "fmi2GetRealOutputDerivatives", "not supported");
         fmu.rejected(fmi2CancelStep(fmu.c), "fmi2CancelStep", "not supported");
@@ -938,6 +936,9 @@ mod call_sequences {
     /// Up to this many random calls per sequence: enough to leave and re-enter
     /// the states of the state machine, short enough to run 100,000 quickly.
     const MAX_CALLS: usize = 24;
+    /// Continuous states and event indicators of the model.
+    const STATES: usize = 13;
+    const INDICATORS: usize = 13;
 
     #[derive(Clone, Copy, Debug)]
     enum Name {
@@ -1017,6 +1018,35 @@ mod call_sequences {
         SetState { target: Target, state: StateRef },
         FreeState { target: Target, state: StateRef },
         SerializeRoundTrip { target: Target, state: StateRef, into: Target, corruption: Corruption },
+        // Model Exchange
+        EnterEventMode(Target),
+        NewDiscreteStates { target: Target, null_info: bool },
+        EnterContinuousTimeMode(Target),
+        CompletedIntegratorStep(Target),
+        SetTime { target: Target, ahead: f64 },
+        SetContinuousStates { target: Target, count: Count, poison: bool },
+        GetContinuousStates { target: Target, count: Count },
+        GetDerivatives { target: Target, count: Count },
+        GetEventIndicators { target: Target, count: Count },
+        GetNominals { target: Target, count: Count },
+    }
+
+    /// The array length a Model Exchange call is given: the model's, or not.
+    #[derive(Clone, Copy, Debug)]
+    enum Count {
+        Right,
+        Short,
+        Long,
+    }
+
+    impl Count {
+        fn of(self, right: usize) -> usize {
+            match self {
+                Count::Right => right,
+                Count::Short => right - 1,
+                Count::Long => right + 1,
+            }
+        }
     }
 
     /// Mostly values around the engine-torque and inertia ranges (inside and
@@ -1100,6 +1130,28 @@ mod call_sequences {
         ]
     }
 
+    fn count() -> impl Strategy<Value = Count> {
+        prop_oneof![8 => Just(Count::Right), 1 => Just(Count::Short), 1 => Just(Count::Long)]
+    }
+
+    /// Model Exchange calls, mostly the host's integration loop.
+    fn model_exchange_call() -> impl Strategy<Value = Call> {
+        prop_oneof![
+            2 => target().prop_map(Call::EnterEventMode),
+            2 => (target(), prop::bool::weighted(0.05)).prop_map(|(target, null_info)| Call::NewDiscreteStates { target, null_info }),
+            2 => target().prop_map(Call::EnterContinuousTimeMode),
+            2 => target().prop_map(Call::CompletedIntegratorStep),
+            2 => (target(), prop_oneof![6 => Just(1e-4), 1 => Just(f64::NAN), 1 => Just(f64::INFINITY)])
+                .prop_map(|(target, ahead)| Call::SetTime { target, ahead }),
+            2 => (target(), count(), prop::bool::weighted(0.1))
+                .prop_map(|(target, count, poison)| Call::SetContinuousStates { target, count, poison }),
+            1 => (target(), count()).prop_map(|(target, count)| Call::GetContinuousStates { target, count }),
+            2 => (target(), count()).prop_map(|(target, count)| Call::GetDerivatives { target, count }),
+            2 => (target(), count()).prop_map(|(target, count)| Call::GetEventIndicators { target, count }),
+            1 => (target(), count()).prop_map(|(target, count)| Call::GetNominals { target, count }),
+        ]
+    }
+
     /// The weights favour the calls that move through the state machine and
     /// fmi2DoStep, so sequences get far enough to test the later states.
     fn call() -> impl Strategy<Value = Call> {
@@ -1139,6 +1191,7 @@ mod call_sequences {
             1 => (target(), state_ref()).prop_map(|(target, state)| Call::FreeState { target, state }),
             2 => (target(), state_ref(), target(), corruption())
                 .prop_map(|(target, state, into, corruption)| Call::SerializeRoundTrip { target, state, into, corruption }),
+            6 => model_exchange_call(),
         ]
     }
 
@@ -1151,11 +1204,14 @@ mod call_sequences {
         StepComplete,
         StepFailed,
         Terminated,
+        EventMode,
+        ContinuousTimeMode,
     }
 
     /// What the model knows of an instance; FMU states hold a copy.
     #[derive(Clone, Debug)]
     struct Model {
+        model_exchange: bool,
         phase: Phase,
         /// Start time once set up; the FMU's time while stepping (None after a failed step).
         time: Option<f64>,
@@ -1164,8 +1220,13 @@ mod call_sequences {
     }
 
     impl Model {
-        fn new() -> Model {
-            Model { phase: Phase::Instantiated, time: None, start: 0.0, stop: None }
+        fn new(model_exchange: bool) -> Model {
+            Model { model_exchange, phase: Phase::Instantiated, time: None, start: 0.0, stop: None }
+        }
+
+        /// A Model Exchange instance in one of these phases.
+        fn me_in(&self, phases: &[Phase]) -> bool {
+            self.model_exchange && phases.contains(&self.phase)
         }
     }
 
@@ -1203,6 +1264,8 @@ mod call_sequences {
         states_restored: u64,
         round_trips: u64,
         sequences_that_stepped: u64,
+        /// Model Exchange derivative evaluations answered.
+        derivatives: u64,
     }
 
     fn valid_status(s: fmi2Status) -> bool {
@@ -1308,8 +1371,10 @@ mod call_sequences {
             return false;
         };
         let before_run = matches!(phase, Phase::Instantiated | Phase::Initialization);
+        let running = matches!(phase, Phase::StepComplete | Phase::EventMode);
         let settable = match (var.causality, var.variability) {
-            (Causality::Input, _) | (Causality::Parameter, Variability::Tunable) => before_run || phase == Phase::StepComplete,
+            (Causality::Input, _) => before_run || running || phase == Phase::ContinuousTimeMode,
+            (Causality::Parameter, Variability::Tunable) => before_run || running,
             (Causality::Parameter, _) => before_run,
             _ => false,
         };
@@ -1347,12 +1412,12 @@ mod call_sequences {
             Guid::Null => null(),
         };
         let c = unsafe { fmi2Instantiate(name_ptr, fmu_type, guid_ptr, c"".as_ptr(), &functions, fmi2False, fmi2False) };
-        let should_work = matches!((name, guid), (Name::Good, Guid::Good)) && fmu_type == fmi2CoSimulation;
+        let should_work = matches!((name, guid), (Name::Good, Guid::Good)) && matches!(fmu_type, fmi2CoSimulation | fmi2ModelExchange);
         if should_work {
             prop_assert!(!c.is_null(), "fmi2Instantiate failed: {:?}", log.lock().unwrap());
             prop_assert!(!w.live.contains_key(&(c as usize)), "fmi2Instantiate returned a live instance");
             w.note_instance(c);
-            w.live.insert(c as usize, Instance { c, log, model: Model::new() });
+            w.live.insert(c as usize, Instance { c, log, model: Model::new(fmu_type == fmi2ModelExchange) });
         } else {
             prop_assert!(c.is_null(), "fmi2Instantiate accepted {name:?} {guid:?} type {fmu_type}");
             prop_assert!(log.lock().unwrap().iter().any(|l| l.status == fmi2Error), "the refusal was logged");
@@ -1366,12 +1431,26 @@ mod call_sequences {
         match start {
             Phase::Instantiated => vec![],
             Phase::Initialization => vec![setup, Call::Enter(Target::Newest)],
+            Phase::ContinuousTimeMode => vec![
+                setup,
+                Call::Enter(Target::Newest),
+                Call::Exit(Target::Newest),
+                Call::NewDiscreteStates { target: Target::Newest, null_info: false },
+                Call::EnterContinuousTimeMode(Target::Newest),
+            ],
             _ => vec![setup, Call::Enter(Target::Newest), Call::Exit(Target::Newest)],
         }
     }
 
+    /// What a Model Exchange call with an array of `count` is expected to answer.
+    fn me_expected(w: &World, c: fmi2Component, phases: &[Phase], count: Count) -> fmi2Status {
+        let ok = w.model(c).is_some_and(|m| m.me_in(phases)) && matches!(count, Count::Right);
+        if ok { fmi2OK } else { fmi2Error }
+    }
+
     fn run_calls(w: &mut World, start: Phase, calls: &[Call], coverage: &mut Coverage) -> Result<(), TestCaseError> {
-        instantiate(w, Name::Good, Guid::Good, fmi2CoSimulation)?;
+        let model_exchange = matches!(start, Phase::EventMode | Phase::ContinuousTimeMode);
+        instantiate(w, Name::Good, Guid::Good, if model_exchange { fmi2ModelExchange } else { fmi2CoSimulation })?;
         let mut stepped = false;
         let prefix = prefix(start);
         coverage.calls += (prefix.len() + calls.len()) as u64;
@@ -1423,14 +1502,16 @@ mod call_sequences {
                     w.expect(c, status, if ok { fmi2OK } else { fmi2Error }, &what)?;
                     if ok {
                         let m = w.model_mut(c).expect("live");
-                        m.phase = Phase::StepComplete;
+                        m.phase = if m.model_exchange { Phase::EventMode } else { Phase::StepComplete };
                         m.time = Some(m.start);
                     }
                 }
                 Call::Terminate(t) => {
                     let c = w.component(t);
                     let status = unsafe { fmi2Terminate(c) };
-                    let ok = w.model(c).is_some_and(|m| matches!(m.phase, Phase::StepComplete | Phase::StepFailed));
+                    let ok = w.model(c).is_some_and(|m| {
+                        matches!(m.phase, Phase::StepComplete | Phase::StepFailed | Phase::EventMode | Phase::ContinuousTimeMode)
+                    });
                     w.expect(c, status, if ok { fmi2OK } else { fmi2Error }, &what)?;
                     if ok {
                         w.model_mut(c).expect("live").phase = Phase::Terminated;
@@ -1442,7 +1523,8 @@ mod call_sequences {
                     let ok = w.model(c).is_some();
                     w.expect(c, status, if ok { fmi2OK } else { fmi2Error }, &what)?;
                     if ok {
-                        *w.model_mut(c).expect("live") = Model::new();
+                        let m = w.model_mut(c).expect("live");
+                        *m = Model::new(m.model_exchange);
                     }
                 }
                 Call::SetReal { target, variable, value, null_values } => {
@@ -1529,7 +1611,9 @@ mod call_sequences {
                     let c = w.component(target);
                     let s = w.state(state);
                     let status = unsafe { fmi2SetFMUstate(c, s) };
-                    let saved = w.owned_state(c, s).map(|st| st.model.clone());
+                    // A state restores only into an instance of its own interface.
+                    let same_interface = |m: &Model| w.model(c).is_some_and(|own| own.model_exchange == m.model_exchange);
+                    let saved = w.owned_state(c, s).map(|st| st.model.clone()).filter(same_interface);
                     w.expect(c, status, if saved.is_some() { fmi2OK } else { fmi2Error }, &what)?;
                     if let Some(model) = saved {
                         *w.model_mut(c).expect("live") = model;
@@ -1584,6 +1668,108 @@ mod call_sequences {
                         prop_assert!(out.is_null(), "no state from refused bytes");
                     }
                 }
+                Call::EnterEventMode(t) => {
+                    let c = w.component(t);
+                    let status = unsafe { fmi2EnterEventMode(c) };
+                    let ok = w.model(c).is_some_and(|m| m.me_in(&[Phase::EventMode, Phase::ContinuousTimeMode]));
+                    w.expect(c, status, if ok { fmi2OK } else { fmi2Error }, &what)?;
+                    if ok {
+                        w.model_mut(c).expect("live").phase = Phase::EventMode;
+                    }
+                }
+                Call::NewDiscreteStates { target, null_info } => {
+                    let c = w.component(target);
+                    let mut info = fmi2EventInfo {
+                        newDiscreteStatesNeeded: 7,
+                        terminateSimulation: 7,
+                        nominalsOfContinuousStatesChanged: 7,
+                        valuesOfContinuousStatesChanged: 7,
+                        nextEventTimeDefined: 7,
+                        nextEventTime: -1.0,
+                    };
+                    let status = unsafe { fmi2NewDiscreteStates(c, if null_info { null_mut() } else { &mut info }) };
+                    let ok = !null_info && w.model(c).is_some_and(|m| m.me_in(&[Phase::EventMode]));
+                    w.expect(c, status, if ok { fmi2OK } else { fmi2Error }, &what)?;
+                    if ok {
+                        // One update settles the modes, and the model never ends the run.
+                        prop_assert_eq!((info.newDiscreteStatesNeeded, info.terminateSimulation), (fmi2False, fmi2False));
+                    }
+                }
+                Call::EnterContinuousTimeMode(t) => {
+                    let c = w.component(t);
+                    let status = unsafe { fmi2EnterContinuousTimeMode(c) };
+                    let ok = w.model(c).is_some_and(|m| m.me_in(&[Phase::EventMode]));
+                    w.expect(c, status, if ok { fmi2OK } else { fmi2Error }, &what)?;
+                    if ok {
+                        w.model_mut(c).expect("live").phase = Phase::ContinuousTimeMode;
+                    }
+                }
+                Call::CompletedIntegratorStep(t) => {
+                    let c = w.component(t);
+                    let (mut enter, mut terminate) = (7, 7);
+                    let status = unsafe { fmi2CompletedIntegratorStep(c, fmi2True, &mut enter, &mut terminate) };
+                    let ok = w.model(c).is_some_and(|m| m.me_in(&[Phase::ContinuousTimeMode]));
+                    w.expect(c, status, if ok { fmi2OK } else { fmi2Error }, &what)?;
+                    if ok {
+                        prop_assert!(enter == fmi2True || enter == fmi2False, "enterEventMode {enter}");
+                        prop_assert_eq!(terminate, fmi2False);
+                    }
+                }
+                Call::SetTime { target, ahead } => {
+                    let c = w.component(target);
+                    let now = w.model(c).and_then(|m| m.time).unwrap_or(0.0);
+                    let status = unsafe { fmi2SetTime(c, now + ahead) };
+                    let ok = ahead.is_finite() && w.model(c).is_some_and(|m| m.me_in(&[Phase::EventMode, Phase::ContinuousTimeMode]));
+                    w.expect(c, status, if ok { fmi2OK } else { fmi2Error }, &what)?;
+                    if ok {
+                        w.model_mut(c).expect("live").time = Some(now + ahead);
+                    }
+                }
+                Call::SetContinuousStates { target, count, poison } => {
+                    let c = w.component(target);
+                    // The states as they are (or zeros before there are any), one made NaN if poisoned.
+                    let mut x = vec![0.0; STATES + 1];
+                    unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), STATES) };
+                    w.take_log(c);
+                    if poison {
+                        x[3] = f64::NAN;
+                    }
+                    let status = unsafe { fmi2SetContinuousStates(c, x.as_ptr(), count.of(STATES)) };
+                    let expected = if poison { fmi2Error } else { me_expected(w, c, &[Phase::ContinuousTimeMode], count) };
+                    w.expect(c, status, expected, &what)?;
+                }
+                Call::GetContinuousStates { target, count } => {
+                    let c = w.component(target);
+                    let mut x = vec![0.0; STATES + 1];
+                    let status = unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), count.of(STATES)) };
+                    let phases = [Phase::Initialization, Phase::EventMode, Phase::ContinuousTimeMode, Phase::Terminated];
+                    w.expect(c, status, me_expected(w, c, &phases, count), &what)?;
+                }
+                Call::GetDerivatives { target, count } => {
+                    let c = w.component(target);
+                    let mut dx = vec![0.0; STATES + 1];
+                    let status = unsafe { fmi2GetDerivatives(c, dx.as_mut_ptr(), count.of(STATES)) };
+                    let phases = [Phase::EventMode, Phase::ContinuousTimeMode, Phase::Terminated];
+                    w.expect(c, status, me_expected(w, c, &phases, count), &what)?;
+                    coverage.derivatives += u64::from(status == fmi2OK);
+                }
+                Call::GetEventIndicators { target, count } => {
+                    let c = w.component(target);
+                    let mut z = vec![0.0; INDICATORS + 1];
+                    let status = unsafe { fmi2GetEventIndicators(c, z.as_mut_ptr(), count.of(INDICATORS)) };
+                    let phases = [Phase::Initialization, Phase::EventMode, Phase::ContinuousTimeMode, Phase::Terminated];
+                    w.expect(c, status, me_expected(w, c, &phases, count), &what)?;
+                }
+                Call::GetNominals { target, count } => {
+                    let c = w.component(target);
+                    let mut x = vec![0.0; STATES + 1];
+                    let status = unsafe { fmi2GetNominalsOfContinuousStates(c, x.as_mut_ptr(), count.of(STATES)) };
+                    let phases = [Phase::Instantiated, Phase::EventMode, Phase::ContinuousTimeMode, Phase::Terminated];
+                    w.expect(c, status, me_expected(w, c, &phases, count), &what)?;
+                    if status == fmi2OK {
+                        prop_assert!(x[..STATES].iter().all(|n| n.is_finite() && *n > 0.0), "nominals {x:?}");
+                    }
+                }
             }
         }
         if stepped {
@@ -1608,7 +1794,13 @@ mod call_sequences {
         warm_up_lasting_allocations();
         let started = std::time::Instant::now();
         // Most sequences start from an initialised instance, where most functions apply.
-        let start = prop_oneof![1 => Just(Phase::Instantiated), 1 => Just(Phase::Initialization), 4 => Just(Phase::StepComplete)];
+        let start = prop_oneof![
+            1 => Just(Phase::Instantiated),
+            1 => Just(Phase::Initialization),
+            4 => Just(Phase::StepComplete),
+            1 => Just(Phase::EventMode),
+            2 => Just(Phase::ContinuousTimeMode),
+        ];
         let outcome = runner.run(&(start, prop::collection::vec(call(), 0..=MAX_CALLS)), |(start, calls)| {
             let before = live_bytes_on_this_thread();
             run(start, &calls, &mut coverage.borrow_mut())?;
@@ -1623,7 +1815,7 @@ mod call_sequences {
         }
         eprintln!(
             "{SEQUENCES} sequences, {} calls ({} refused) in {:.1} s: {} sequences stepped, {} steps ({} discarded), \
-             {} states restored, {} serialize round trips",
+             {} states restored, {} serialize round trips, {} Model Exchange derivatives",
             coverage.calls,
             coverage.refused,
             elapsed.as_secs_f64(),
@@ -1631,13 +1823,16 @@ mod call_sequences {
             coverage.steps_ok,
             coverage.steps_discarded,
             coverage.states_restored,
-            coverage.round_trips
+            coverage.round_trips,
+            coverage.derivatives
         );
         // Guard against a generator that stopped reaching the interesting states.
-        // With these weights about 27 % of the sequences step, 8 % restore a
-        // state and 4 % round-trip one; the bounds leave a wide margin.
+        // With these weights about 17 % of the sequences step, 6 % restore a
+        // state, 3 % round-trip one and 3 % answer a Model Exchange derivative
+        // call; the bounds leave a wide margin.
         assert!(coverage.sequences_that_stepped > u64::from(SEQUENCES) / 10, "too few sequences reached stepping");
         assert!(coverage.states_restored > u64::from(SEQUENCES) / 50, "too few FMU states restored");
         assert!(coverage.round_trips > u64::from(SEQUENCES) / 100, "too few serialize round trips");
+        assert!(coverage.derivatives > u64::from(SEQUENCES) / 100, "too few Model Exchange derivatives");
     }
 }

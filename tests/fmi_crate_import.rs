@@ -59,10 +59,12 @@ fn the_model_description_parses_with_the_fmi_schema() {
     let md = import.model_description();
     assert_eq!(md.fmi_version, "2.0");
     assert_eq!(md.model_name, MODEL_IDENTIFIER);
-    assert_eq!(md.guid, driveline_clunk::fmi2::model_description::GUID, "the archive was packaged from these sources");
+    assert_eq!(md.guid, driveline_clunk::fmu::GUID, "the archive was packaged from these sources");
     let cs = md.co_simulation.as_ref().expect("a Co-Simulation interface");
     assert_eq!(cs.model_identifier, MODEL_IDENTIFIER);
-    assert!(md.model_exchange.is_none(), "Co-Simulation only");
+    let me = md.model_exchange.as_ref().expect("a Model Exchange interface");
+    assert_eq!(me.model_identifier, MODEL_IDENTIFIER, "one binary for both interfaces");
+    assert_eq!(md.num_event_indicators(), 13);
     for name in ["engineTorque", "roadDragTorque", "speed.engine", "torque.finalDrive", "inertia.engine"] {
         value_reference(&import, name);
     }

@@ -11,10 +11,10 @@
 use std::ffi::CString;
 use std::ptr::null_mut;
 
-use driveline_clunk::fmi2::exports::*;
-use driveline_clunk::fmi2::model_description::GUID;
-use driveline_clunk::fmi2::types::*;
-use driveline_clunk::fmi2::variables::{Causality, VARIABLES, VarType};
+use driveline_clunk::fmu::exports::*;
+use driveline_clunk::fmu::GUID;
+use driveline_clunk::fmu::types::*;
+use driveline_clunk::fmu::variables::{Causality, VARIABLES, VarType};
 
 mod common;
 use common::{Log, callbacks};
@@ -349,10 +349,12 @@ fn a_state_deserialized_into_a_fresh_instance_continues_identically() {
 
 /// Offsets of the documented byte format: marker, version u32, layout hash u64,
 /// payload length u64, payload, FNV-1a checksum u64 of everything before it.
-const VERSION_AT: std::ops::Range<usize> = 8..12;
-const LAYOUT_AT: std::ops::Range<usize> = 12..20;
-const LENGTH_AT: std::ops::Range<usize> = 20..28;
-const PAYLOAD_AT: usize = 28;
+/// The FMI layer's and the model's format versions.
+const VERSIONS_AT: [std::ops::Range<usize>; 2] = [8..12, 12..16];
+const LAYOUT_AT: std::ops::Range<usize> = 16..24;
+const LENGTH_AT: std::ops::Range<usize> = 24..32;
+/// The payload starts with the interface (one byte), then the instance state.
+const INSTANCE_STATE_AT: std::ops::Range<usize> = 33..41;
 
 fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3))
@@ -408,12 +410,14 @@ fn every_single_corrupted_byte_of_a_serialized_state_is_refused() {
 #[test]
 fn a_serialized_state_of_another_format_version_or_layout_is_refused() {
     let (fmu, bytes) = serialized_mid_run(Setup::EXACT);
-    let version = u32::from_le_bytes(bytes[VERSION_AT].try_into().expect("4 bytes"));
-    for other in [0, version + 1, u32::MAX] {
-        let mut b = bytes.clone();
-        b[VERSION_AT].copy_from_slice(&other.to_le_bytes());
-        let e = fmu.try_deserialize(&reseal(b)).expect_err("another format version accepted");
-        assert!(e.contains("format version"), "{e}");
+    for at in VERSIONS_AT {
+        let version = u32::from_le_bytes(bytes[at.clone()].try_into().expect("4 bytes"));
+        for other in [0, version + 1, u32::MAX] {
+            let mut b = bytes.clone();
+            b[at.clone()].copy_from_slice(&other.to_le_bytes());
+            let e = fmu.try_deserialize(&reseal(b)).expect_err("another format version accepted");
+            assert!(e.contains("format version"), "{e}");
+        }
     }
     let mut b = bytes.clone();
     b[LAYOUT_AT.start] ^= 1;
@@ -431,11 +435,11 @@ fn a_serialized_state_of_another_format_version_or_layout_is_refused() {
     let e = fmu.try_deserialize(&reseal(b)).expect_err("another marker accepted");
     assert!(e.contains("marker"), "{e}");
 
-    // The payload starts with the instance state: no state has bits 0x80.
+    // No instance state has bit 0x200.
     let mut b = bytes.clone();
-    b[PAYLOAD_AT] = 0x80;
+    b[INSTANCE_STATE_AT].copy_from_slice(&0x200u64.to_le_bytes());
     let e = fmu.try_deserialize(&reseal(b)).expect_err("an unknown instance state accepted");
-    assert!(e.contains("state"), "{e}");
+    assert!(e.contains("unknown instance state"), "{e}");
 }
 
 #[test]
@@ -450,7 +454,7 @@ fn a_resealed_state_with_a_non_finite_input_is_refused() {
     let bytes = fmu.serialize(s);
     fmu.free_state(s);
     let pattern = marker_torque.to_le_bytes();
-    let places: Vec<usize> = (PAYLOAD_AT..bytes.len() - 8).filter(|&i| bytes[i..i + 8] == pattern).collect();
+    let places: Vec<usize> = (INSTANCE_STATE_AT.start..bytes.len() - 8).filter(|&i| bytes[i..i + 8] == pattern).collect();
     assert!(!places.is_empty(), "the engine torque is in the serialized state");
     for bad in [f64::NAN, f64::INFINITY, 1e9] {
         let mut b = bytes.clone();

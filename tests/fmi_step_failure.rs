@@ -4,11 +4,11 @@
 
 use std::ffi::CString;
 
-use driveline_clunk::fmi2::exports::*;
-use driveline_clunk::fmi2::instance::Instance;
-use driveline_clunk::fmi2::model_description::GUID;
-use driveline_clunk::fmi2::types::*;
-use driveline_clunk::fmi2::variables::{VARIABLES, VarType};
+use driveline_clunk::fmu::exports::*;
+use driveline_clunk::fmu::Instance;
+use driveline_clunk::fmu::GUID;
+use driveline_clunk::fmu::types::*;
+use driveline_clunk::fmu::variables::{VARIABLES, VarType};
 use driveline_clunk::model::driveline::SPEED;
 
 mod common;

@@ -10,8 +10,8 @@
 
 #![allow(non_snake_case)]
 
-use driveline_clunk::fmi2::exports as fmu;
-use driveline_clunk::fmi2::types as ours;
+use driveline_clunk::fmu::exports as fmu;
+use driveline_clunk::fmu::types as ours;
 use fmi_sys::fmi2 as std_fmi2;
 
 // --- the 44 functions, against the standard's function typedefs ----------------------
@@ -242,7 +242,7 @@ fn instantiate_accepts_the_standard_callback_struct() {
         stepFinished: None,
         componentEnvironment: std::ptr::null_mut(),
     };
-    let guid = std::ffi::CString::new(driveline_clunk::fmi2::model_description::GUID).expect("GUID has no NUL");
+    let guid = std::ffi::CString::new(driveline_clunk::fmu::GUID).expect("GUID has no NUL");
     let c = unsafe {
         instantiate_with_standard_callbacks(
             c"signatures".as_ptr(),

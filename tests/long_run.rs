@@ -118,10 +118,10 @@ fn a_minute_of_tip_in_tip_out_cycles() {
 /// 60,000 communication steps of 1 ms with the torque ramped by input derivatives.
 #[test]
 fn a_minute_of_cycles_through_the_c_abi() {
-    use driveline_clunk::fmi2::exports::*;
-    use driveline_clunk::fmi2::model_description::GUID;
-    use driveline_clunk::fmi2::types::*;
-    use driveline_clunk::fmi2::variables::{VARIABLES, VarType};
+    use driveline_clunk::fmu::exports::*;
+    use driveline_clunk::fmu::GUID;
+    use driveline_clunk::fmu::types::*;
+    use driveline_clunk::fmu::variables::{VARIABLES, VarType};
 
     let vr = |name: &str| VARIABLES.iter().find(|v| v.name == name && v.var_type() == VarType::Real).expect(name).vr;
     let vr_int = |name: &str| VARIABLES.iter().find(|v| v.name == name && v.var_type() == VarType::Integer).expect(name).vr;
@@ -135,7 +135,7 @@ fn a_minute_of_cycles_through_the_c_abi() {
     let guid = std::ffi::CString::new(GUID).unwrap();
     let outputs: Vec<u32> = VARIABLES
         .iter()
-        .filter(|v| v.var_type() == VarType::Real && v.causality == driveline_clunk::fmi2::variables::Causality::Output)
+        .filter(|v| v.var_type() == VarType::Real && v.causality == driveline_clunk::fmu::variables::Causality::Output)
         .map(|v| v.vr)
         .collect();
     let mut values = vec![0.0; outputs.len()];

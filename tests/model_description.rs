@@ -3,8 +3,8 @@
 
 use std::collections::{HashMap, HashSet};
 
-use driveline_clunk::fmi2::model_description::{GUID, MODEL_IDENTIFIER, xml};
-use driveline_clunk::fmi2::variables::{Access, Causality, VARIABLES, VarType};
+use driveline_clunk::fmu::{GUID, MODEL_IDENTIFIER, model_description_xml as xml};
+use driveline_clunk::fmu::variables::{Access, Causality, DERIVATIVES, STATES, VARIABLES, VarType};
 use driveline_clunk::model::Params;
 
 #[test]
@@ -52,7 +52,7 @@ fn every_scalar_variable_matches_the_table() {
 
     // ModelStructure lists exactly the outputs, and the outputs and calculated
     // parameters as initial unknowns, by 1-based index.
-    let index_of: HashMap<usize, &driveline_clunk::fmi2::variables::Variable> = VARIABLES.iter().enumerate().map(|(i, v)| (i + 1, v)).collect();
+    let index_of: HashMap<usize, &driveline_clunk::fmu::variables::V> = VARIABLES.iter().enumerate().map(|(i, v)| (i + 1, v)).collect();
     let unknowns = |section: &str| -> Vec<usize> {
         let s = root.descendants().find(|n| n.has_tag_name(section)).expect(section);
         s.children().filter(|n| n.has_tag_name("Unknown")).map(|n| n.attribute("index").unwrap().parse().unwrap()).collect()
@@ -62,5 +62,30 @@ fn every_scalar_variable_matches_the_table() {
     assert!(outputs.iter().all(|i| index_of[i].causality == Causality::Output));
     let initial = unknowns("InitialUnknowns");
     assert!(initial.windows(2).all(|w| w[0] < w[1]), "initial unknowns in ascending order");
-    assert!(initial.iter().all(|i| matches!(index_of[i].causality, Causality::Output | Causality::CalculatedParameter)));
+    assert!(initial.iter().all(|i| {
+        let v = index_of[i];
+        matches!(v.causality, Causality::Output | Causality::CalculatedParameter) || v.derivative_of.is_some()
+    }));
+
+    // Model Exchange: each derivative names its state, in the order of the state vector.
+    let derivatives = unknowns("Derivatives");
+    assert_eq!(derivatives.len(), STATES.len());
+    for ((index, state), der) in derivatives.iter().zip(STATES).zip(DERIVATIVES) {
+        let v = index_of[index];
+        assert_eq!((v.name, v.derivative_of), (*der, Some(*state)));
+        let sv = declared[index - 1];
+        let real = sv.children().find(|n| n.has_tag_name("Real")).expect("a Real");
+        let state_index: usize = real.attribute("derivative").expect("derivative attribute").parse().unwrap();
+        assert_eq!(index_of[&state_index].name, *state);
+    }
+    // Every stated dependency is an input or a continuous state.
+    for section in ["Outputs", "Derivatives"] {
+        let s = root.descendants().find(|n| n.has_tag_name(section)).expect(section);
+        for u in s.children().filter(|n| n.has_tag_name("Unknown")) {
+            for d in u.attribute("dependencies").unwrap_or("").split_whitespace() {
+                let known = index_of[&d.parse::<usize>().unwrap()];
+                assert!(known.causality == Causality::Input || STATES.contains(&known.name), "{section}: depends on {}", known.name);
+            }
+        }
+    }
 }

@@ -5,13 +5,16 @@
 use std::ffi::{CStr, c_char, c_void};
 use std::sync::Mutex;
 
-use driveline_clunk::fmi2::types::*;
+use driveline_clunk::fmu::types::*;
 
 #[derive(Clone, Debug)]
 pub struct Logged {
     pub status: fmi2Status,
     pub category: String,
+    /// The text as a printf-style logger shows it.
     pub message: String,
+    /// The format string exactly as passed.
+    pub format: String,
 }
 
 pub type Log = Mutex<Vec<Logged>>;
@@ -23,23 +26,16 @@ pub fn text(p: *const c_char) -> String {
 /// The standard's logger type, variadic tail included.
 type VariadicLogger = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
 
-/// Non-variadic stand-in for the variadic FMI logger: the FMU always passes its
-/// text as `"%s", text`, and on x86-64 and AArch64 Linux the variadic
-/// arguments travel in the registers a plain call uses. The component
-/// environment is the instance's own `Log`.
-unsafe extern "C" fn record_log(
-    env: fmi2ComponentEnvironment,
-    _instance: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    message: fmi2String,
-    arg: *const c_char,
-) {
+/// Non-variadic stand-in for the variadic FMI logger: the FMU passes its text
+/// as the format itself with `%` doubled and no arguments, and the C calling
+/// convention passes the fixed arguments alike. The component environment is
+/// the instance's own `Log`.
+unsafe extern "C" fn record_log(env: fmi2ComponentEnvironment, _instance: fmi2String, status: fmi2Status, category: fmi2String, message: fmi2String) {
     // SAFETY: every instance here is created with a live `Log` as its environment.
     let log = unsafe { &*(env as *const Log) };
     let format = text(message);
-    let message = if format == "%s" { text(arg) } else { format };
-    log.lock().unwrap_or_else(|e| e.into_inner()).push(Logged { status, category: text(category), message });
+    let message = format.replace("%%", "%");
+    log.lock().unwrap_or_else(|e| e.into_inner()).push(Logged { status, category: text(category), message, format });
 }
 
 /// Callbacks whose logger appends to `log` (which must outlive the instance).

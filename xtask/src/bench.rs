@@ -26,7 +26,7 @@ use driveline_clunk::solver::{HybridSystem, Integrator, MAX_EVENTS, SolverError,
 
 use crate::fmu::{build, project_root};
 use crate::importer::{Fmu, Instance};
-use driveline_clunk::fmi2::types::fmi2FMUstate;
+use driveline_clunk::fmu::types::fmi2FMUstate;
 use crate::scenario::{AFTER_EVENT, LEAD_TIME};
 
 const DT: f64 = 1e-3;

@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use driveline_clunk::fmi2::model_description::{self, MODEL_IDENTIFIER};
+use driveline_clunk::fmu::{self, MODEL_IDENTIFIER};
 use zip::write::SimpleFileOptions;
 
 pub fn project_root() -> PathBuf {
@@ -47,9 +47,9 @@ pub fn build() -> Result<PathBuf, String> {
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
     let entries: [(String, Vec<u8>); 3] = [
-        ("modelDescription.xml".into(), model_description::xml().into_bytes()),
+        ("modelDescription.xml".into(), fmu::model_description_xml().into_bytes()),
         (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), binary),
-        ("documentation/index.html".into(), model_description::documentation_html().into_bytes()),
+        ("documentation/index.html".into(), fmu::documentation_html().into_bytes()),
     ];
     for (name, bytes) in entries {
         zip.start_file(name.as_str(), opts).map_err(|e| format!("zip {name}: {e}"))?;

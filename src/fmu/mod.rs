@@ -1,0 +1,225 @@
+//! DrivelineClunk as an FMU: the driveline [`Simulation`] served through the
+//! shared FMI 2.0 layer (`clunk_fmi2`). This module holds only what is the
+//! driveline's own: its description, its variable table, how its inputs reach
+//! the simulation, and how a simulation is written into an FMU state.
+
+mod model_exchange;
+mod state;
+#[path = "../../modelDescription/variables.rs"]
+pub mod variables;
+
+use clunk_fmi2::{DefaultExperiment, Description, EventUpdate, InputValues, Model, ModelExchangeInfo};
+
+use crate::model::{Driveline, Inputs, Params};
+use crate::simulation::{Observation, Simulation, SimulationState};
+
+pub use clunk_fmi2::types;
+
+pub const MODEL_IDENTIFIER: &str = "DrivelineClunk";
+/// Changes whenever the variable table or the parameters change (see build.rs).
+pub const GUID: &str = env!("DRIVELINE_CLUNK_GUID");
+
+/// The driveline model as the FMI layer sees it.
+pub struct DrivelineFmu;
+
+/// Calculated parameters that need the linearised model, computed once per
+/// parameter set.
+#[derive(Clone, Debug)]
+pub struct Derived {
+    pub modal_frequencies_hz: [f64; 6],
+}
+
+static DESCRIPTION: Description = Description {
+    model_identifier: MODEL_IDENTIFIER,
+    guid: GUID,
+    version: env!("CARGO_PKG_VERSION"),
+    summary: "Non-linear 7-DOF torsional driveline of a front-wheel-drive car in 3rd gear for clunk (tip-in / tip-out) transients: two-stage clutch damper with hysteresis, hub-spline, gear and drive-shaft lashes, transaxle drag and road load",
+    documentation: r#"<p>Non-linear 7-DOF torsional model of a front-wheel-drive driveline in 3rd gear for clunk
+(tip-in / tip-out impact transients): engine + flywheel, clutch hub, input shaft, output shaft (two parts),
+differential, wheels + vehicle; an asymmetric two-stage clutch damper with hysteresis, the input hub-spline
+and drive-shaft spline lashes, the 3rd-gear and final-drive backlashes, transaxle drag and road load;
+5 % modal damping. Co-Simulation with an internal adaptive integrator (RK4(3) by default, Dormand&ndash;Prince 5(4)
+with <code>solver.method</code> = 1) that locates every contact and stage switch. Inputs may be ramped inside a step with <code>fmi2SetRealInputDerivatives</code> (order 1).</p>
+<p>Model Exchange: 13 continuous states (the six element deflections, the seven body speeds) with nominal values
+sized to each; 13 event indicators, the exact contact model's switching functions (each lash flank, each clutch stage
+boundary, clutch stick/slip). The contact modes and stick/slip are discrete states updated in event mode; impacts and
+the clunk metrics are updated at events and completed integrator steps. The smoothed contact model needs no events
+(its indicators stay at 1).</p>
+<p>Angles are in rad, lashes are <em>half</em> the total free play (contact when |d| &gt; b). Integer contact
+outputs: -1 coast flank, 0 free, +1 drive flank.</p>"#,
+    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.6, step_size: 0.001 },
+    can_interpolate_inputs: true,
+    model_exchange: Some(ModelExchangeInfo {
+        states: variables::STATES,
+        derivatives: variables::DERIVATIVES,
+        event_indicators: Driveline::EVENT_COUNT,
+    }),
+    state_marker: *b"DCLKSTAT",
+    state_version: 3,
+};
+
+/// Input slots of the variable table.
+pub const ENGINE_TORQUE: usize = 0;
+pub const ROAD_DRAG: usize = 1;
+
+fn model_inputs(i: &InputValues) -> Inputs {
+    Inputs {
+        engine_torque: i.value[ENGINE_TORQUE],
+        engine_torque_rate: i.rate[ENGINE_TORQUE],
+        road_drag: i.value[ROAD_DRAG],
+        road_drag_rate: i.rate[ROAD_DRAG],
+        reference_time: i.reference_time,
+    }
+}
+
+impl Model for DrivelineFmu {
+    type Params = Params;
+    type Derived = Derived;
+    type Observation = Observation;
+    type Simulation = Simulation;
+    type SimulationState = SimulationState;
+
+    fn description() -> &'static Description {
+        &DESCRIPTION
+    }
+
+    fn variables() -> &'static clunk_fmi2::variables::VariableTable<Self> {
+        &variables::TABLE
+    }
+
+    fn check_parameters(p: &Params) -> Result<(), String> {
+        if p.clutch_phi12 >= 0.0 || p.clutch_phi11 <= 0.0 {
+            return Err("parameter check: clutch.phi12 < 0 < clutch.phi11 is required".into());
+        }
+        Ok(())
+    }
+
+    fn derive(p: &Params) -> Derived {
+        Derived { modal_frequencies_hz: crate::linear::modes(p).elastic_frequencies_hz() }
+    }
+
+    /// The model's own `solver.tolerance` governs accuracy; a master's
+    /// tolerance is taken only as a tighter request.
+    fn request_tolerance(p: &mut Params, tolerance: f64) -> Option<String> {
+        (tolerance < p.tolerance).then(|| {
+            p.tolerance = tolerance.max(1e-12);
+            format!("solver.tolerance tightened to {} by fmi2SetupExperiment", p.tolerance)
+        })
+    }
+
+    fn start(p: &Params, t0: f64, inputs: &InputValues) -> Result<Simulation, String> {
+        Ok(Simulation::new(p, t0, model_inputs(inputs)))
+    }
+
+    fn started(sim: &Simulation, p: &Params) -> String {
+        let o = sim.observe();
+        format!(
+            "engine {:.1} rpm, engine torque {} N.m, final-drive torque {:.2} N.m, contacts {:?}",
+            o.speed[0] * 30.0 / std::f64::consts::PI,
+            o.loads.engine_torque,
+            o.loads.element[4] * p.final_drive_radius_wheel,
+            o.contact.map(|c| c.as_i32())
+        )
+    }
+
+    fn time(sim: &Simulation) -> f64 {
+        sim.time()
+    }
+
+    fn set_inputs(sim: &mut Simulation, inputs: &InputValues) {
+        sim.set_inputs(model_inputs(inputs));
+    }
+
+    fn advance(sim: &mut Simulation, t_end: f64) -> Result<(), String> {
+        sim.advance_to(t_end).map_err(|e| e.to_string())
+    }
+
+    fn observe(sim: &Simulation, _p: &Params) -> Observation {
+        sim.observe()
+    }
+
+    fn retune(sim: &mut Simulation, p: &Params) {
+        sim.retune(p);
+    }
+
+    fn snapshot(sim: &Simulation) -> SimulationState {
+        sim.snapshot()
+    }
+
+    fn restore(p: &Params, s: &SimulationState, reusable: Option<Simulation>) -> Simulation {
+        match reusable {
+            Some(mut sim) => {
+                sim.rewind(s);
+                sim
+            }
+            None => Simulation::restore(p, s),
+        }
+    }
+
+    fn write_state(s: &SimulationState, out: &mut clunk_fmi2::snapshot::Writer) {
+        state::write(s, out);
+    }
+
+    fn read_state(input: &mut clunk_fmi2::snapshot::Reader, _p: &Params) -> Result<SimulationState, String> {
+        state::read(input)
+    }
+
+    /// The modes change only in event mode, where the friction's switching
+    /// functions see the new inputs.
+    fn set_inputs_frozen(sim: &mut Simulation, inputs: &InputValues) {
+        sim.plant.inputs = model_inputs(inputs);
+        sim.solver.invalidate_derivative();
+    }
+
+    fn continuous_states(sim: &Simulation, x: &mut [f64]) {
+        model_exchange::continuous_states(sim, x);
+    }
+
+    fn set_continuous_states(sim: &mut Simulation, x: &[f64]) -> Result<(), String> {
+        model_exchange::set_continuous_states(sim, x);
+        Ok(())
+    }
+
+    fn set_time(sim: &mut Simulation, t: f64) {
+        model_exchange::set_time(sim, t);
+    }
+
+    fn derivatives(sim: &mut Simulation, dx: &mut [f64]) {
+        model_exchange::derivatives(sim, dx);
+    }
+
+    fn event_indicators(sim: &mut Simulation, z: &mut [f64]) {
+        model_exchange::event_indicators(sim, z);
+    }
+
+    fn nominals(p: &Params, x: &mut [f64]) {
+        model_exchange::nominals(p, x);
+    }
+
+    fn update_discrete_states(sim: &mut Simulation) -> EventUpdate {
+        model_exchange::update_discrete_states(sim)
+    }
+
+    fn completed_integrator_step(sim: &mut Simulation) -> bool {
+        model_exchange::completed_integrator_step(sim)
+    }
+}
+
+/// The FMI 2.0 functions of DrivelineClunk, under their standard names.
+pub mod exports {
+    #![allow(non_snake_case, clippy::missing_safety_doc)]
+    clunk_fmi2::export_fmi2!(super::DrivelineFmu);
+}
+
+/// `modelDescription.xml` of DrivelineClunk.
+pub fn model_description_xml() -> String {
+    clunk_fmi2::model_description::xml::<DrivelineFmu>()
+}
+
+/// `documentation/index.html` of DrivelineClunk.
+pub fn documentation_html() -> String {
+    clunk_fmi2::model_description::documentation_html::<DrivelineFmu>()
+}
+
+/// The instance behind a component handle, for tests that inspect it.
+pub type Instance = clunk_fmi2::instance::Instance<DrivelineFmu>;

@@ -1,0 +1,175 @@
+//! The model structure's dependencies, derived from the code: perturb each
+//! input (and, under Model Exchange, each continuous state) and see which
+//! outputs and derivatives move. Whatever moves must be declared; a declared
+//! input dependency must move somewhere, so a Gauss–Seidel master sees no
+//! algebraic loop that is not there.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::ffi::CString;
+
+use driveline_clunk::fmu::GUID;
+use driveline_clunk::fmu::exports::*;
+use driveline_clunk::fmu::types::*;
+use driveline_clunk::fmu::variables::{Causality, DERIVATIVES, Dependencies, STATES, VARIABLES, VarType, V};
+
+mod common;
+use common::{Log, callbacks};
+
+const INPUTS: [&str; 2] = ["engineTorque", "roadDragTorque"];
+
+fn var(name: &str) -> &'static V {
+    VARIABLES.iter().find(|v| v.name == name).unwrap_or_else(|| panic!("{name}"))
+}
+
+fn declared(name: &str) -> BTreeSet<&'static str> {
+    match var(name).dependencies {
+        Dependencies::On(names) => names.iter().copied().collect(),
+        Dependencies::Unstated => panic!("{name} states no dependencies"),
+    }
+}
+
+/// Every output and derivative, with its value.
+fn unknowns(c: fmi2Component) -> BTreeMap<&'static str, f64> {
+    let mut values = BTreeMap::new();
+    for v in VARIABLES.iter().filter(|v| v.causality == Causality::Output || v.derivative_of.is_some()) {
+        let x = unsafe {
+            match v.var_type() {
+                VarType::Real => {
+                    let mut x = 0.0;
+                    assert_eq!(fmi2GetReal(c, &v.vr, 1, &mut x), fmi2OK, "{}", v.name);
+                    x
+                }
+                VarType::Integer | VarType::Boolean => {
+                    let mut n = 0;
+                    let get = if v.var_type() == VarType::Integer { fmi2GetInteger } else { fmi2GetBoolean };
+                    assert_eq!(get(c, &v.vr, 1, &mut n), fmi2OK, "{}", v.name);
+                    f64::from(n)
+                }
+            }
+        };
+        values.insert(v.name, x);
+    }
+    values
+}
+
+fn changed(before: &BTreeMap<&'static str, f64>, after: &BTreeMap<&'static str, f64>) -> Vec<&'static str> {
+    before.iter().filter(|(name, x)| after[*name].to_bits() != x.to_bits()).map(|(name, _)| *name).collect()
+}
+
+struct Fmu {
+    c: fmi2Component,
+    _log: Box<Log>,
+}
+
+impl Fmu {
+    fn new(fmu_type: fmi2Type) -> Fmu {
+        let log = Box::new(Log::default());
+        let functions = callbacks(&log);
+        let guid = CString::new(GUID).unwrap();
+        let c = unsafe { fmi2Instantiate(c"structure".as_ptr(), fmu_type, guid.as_ptr(), c"".as_ptr(), &functions, fmi2False, fmi2False) };
+        assert!(!c.is_null());
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+            assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        }
+        Fmu { c, _log: log }
+    }
+
+    fn set(&self, name: &str, x: f64) {
+        assert_eq!(unsafe { fmi2SetReal(self.c, &var(name).vr, 1, &x) }, fmi2OK, "{name}");
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.c) };
+    }
+}
+
+/// Records which unknowns `perturb` moves, as dependencies on `known`.
+fn observe(found: &mut BTreeMap<&'static str, BTreeSet<&'static str>>, c: fmi2Component, known: &'static str, perturb: impl FnOnce()) {
+    let before = unknowns(c);
+    perturb();
+    for name in changed(&before, &unknowns(c)) {
+        found.entry(name).or_default().insert(known);
+    }
+}
+
+fn check(found: &BTreeMap<&'static str, BTreeSet<&'static str>>, knowns: &[&str]) {
+    for (unknown, on) in found {
+        let stated = declared(unknown);
+        for k in on {
+            assert!(stated.contains(k), "{unknown} moves with {k} but does not declare it");
+        }
+    }
+    // A declared input dependency shows in the code at one of the points tried.
+    for v in VARIABLES.iter().filter(|v| v.causality == Causality::Output || v.derivative_of.is_some()) {
+        for input in declared(v.name).iter().filter(|k| INPUTS.contains(k) && knowns.contains(k)) {
+            assert!(found.get(v.name).is_some_and(|s| s.contains(input)), "{} declares {input} but never moves with it", v.name);
+        }
+    }
+}
+
+#[test]
+fn co_simulation_outputs_declare_exactly_their_direct_inputs() {
+    let mut found = BTreeMap::new();
+    // At rest with the clutch friction sticking, and in the middle of a tip-in.
+    for steps in [0, 130] {
+        let fmu = Fmu::new(fmi2CoSimulation);
+        for k in 0..steps {
+            fmu.set("engineTorque", if k < 100 { -20.0 } else { 80.0 });
+            assert_eq!(unsafe { fmi2DoStep(fmu.c, k as f64 * 1e-3, 1e-3, fmi2True) }, fmi2OK);
+        }
+        for (input, delta) in [("engineTorque", 30.0), ("roadDragTorque", 50.0)] {
+            let mut x = 0.0;
+            unsafe { fmi2GetReal(fmu.c, &var(input).vr, 1, &mut x) };
+            observe(&mut found, fmu.c, input, || fmu.set(input, x + delta));
+        }
+    }
+    check(&found, &INPUTS);
+    // What the engine controller reads back closes no algebraic loop.
+    for output in ["speed.engine", "speed.wheels"] {
+        assert!(declared(output).iter().all(|k| !INPUTS.contains(k)), "{output}");
+        assert!(!found.contains_key(output), "{output} moved with an input");
+    }
+}
+
+#[test]
+fn model_exchange_derivatives_and_outputs_declare_the_states_and_inputs_they_move_with() {
+    let fmu = Fmu::new(fmi2ModelExchange);
+    let mut info = fmi2EventInfo {
+        newDiscreteStatesNeeded: 0,
+        terminateSimulation: 0,
+        nominalsOfContinuousStatesChanged: 0,
+        valuesOfContinuousStatesChanged: 0,
+        nextEventTimeDefined: 0,
+        nextEventTime: 0.0,
+    };
+    let n = STATES.len();
+    let (mut x0, mut nominal) = (vec![0.0; n], vec![0.0; n]);
+    unsafe {
+        assert_eq!(fmi2NewDiscreteStates(fmu.c, &mut info), fmi2OK);
+        assert_eq!(fmi2EnterContinuousTimeMode(fmu.c), fmi2OK);
+        assert_eq!(fmi2GetContinuousStates(fmu.c, x0.as_mut_ptr(), n), fmi2OK);
+        assert_eq!(fmi2GetNominalsOfContinuousStates(fmu.c, nominal.as_mut_ptr(), n), fmi2OK);
+    }
+    let mut found = BTreeMap::new();
+    for (j, state) in STATES.iter().enumerate() {
+        let mut x = x0.clone();
+        // A hundredth of the state's nominal size: inside every contact's
+        // elastic range, so each law is seen in the mode it is in.
+        x[j] += 1e-2 * nominal[j];
+        observe(&mut found, fmu.c, state, || assert_eq!(unsafe { fmi2SetContinuousStates(fmu.c, x.as_ptr(), n) }, fmi2OK));
+        assert_eq!(unsafe { fmi2SetContinuousStates(fmu.c, x0.as_ptr(), n) }, fmi2OK);
+    }
+    for (input, delta) in [("engineTorque", 30.0), ("roadDragTorque", 50.0)] {
+        observe(&mut found, fmu.c, input, || fmu.set(input, delta));
+    }
+    let knowns: Vec<&str> = STATES.iter().chain(&INPUTS).copied().collect();
+    check(&found, &knowns);
+    // Each deflection's rate moves with the speeds of its two bodies.
+    for der in &DERIVATIVES[..6] {
+        assert_eq!(found[der].len(), 2, "{der}: {:?}", found[der]);
+    }
+}
