@@ -1,6 +1,7 @@
 //! Project tasks: `cargo xtask <task>`.
 //!
 //! - `fmu`        build in release and package `target/fmu/DrivelineClunk.fmu`
+//! - `toolchain`  install the portable Linux build's tool chain (cargo-zigbuild, zig)
 //! - `tipin`      the main job: build the FMU, simulate the paper's tip-in B through the FMI ABI
 //! - `calibrate`  fit the default inertias and stiffnesses to the paper's Table 1
 //! - `bench`      time the FMU through its C ABI against baselines
@@ -8,12 +9,16 @@
 //! - `scenarios`  write the paper's torque events as FMI cross-check input files
 
 mod bench;
+mod binaries;
 mod calibrate;
 mod fmu;
+mod glibc;
 mod importer;
+mod platform;
 mod report;
 mod scenario;
 mod tipin;
+mod toolchain;
 
 use std::process::ExitCode;
 
@@ -25,6 +30,7 @@ fn main() -> ExitCode {
     };
     let result = match task {
         "fmu" => fmu::run(rest),
+        "toolchain" => toolchain::install(&fmu::project_root()),
         "tipin" => tipin::run(rest),
         "calibrate" => calibrate::run(rest),
         "bench" => bench::run(rest),
@@ -49,6 +55,8 @@ const HELP: &str = "usage: cargo xtask <task>
 
 tasks:
   fmu         build in release and package target/fmu/DrivelineClunk.fmu
+              [--target TRIPLE...]: one binary per target, e.g. x86_64-pc-windows-gnu (binaries/win64)
+  toolchain   install cargo-zigbuild and zig, which link the Linux binary for glibc 2.17 and newer
   tipin       build the FMU and simulate the paper's tip-in (torque B) through the FMI ABI
   calibrate   fit the default inertias and stiffnesses to the paper's Table 1
   bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json
