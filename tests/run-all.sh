@@ -12,7 +12,8 @@ REQUIREMENTS="tests/python/requirements.txt"
 # libtbb12: libcosimpy's and ecospy's native libraries link it.
 # libclang: bindgen in the fmi-sys dev-dependency loads it at build time.
 # valgrind: the memory check of instantiate/free, FMU-state and serialisation cycles.
-APT_PACKAGES=(libtbb12 libclang1-14 libclang-common-14-dev valgrind)
+# binutils: objdump, nm and readelf read the packaged binary's symbols.
+APT_PACKAGES=(libtbb12 libclang1-14 libclang-common-14-dev valgrind binutils)
 
 RUN_STARTED=$SECONDS
 STAGE_LOG=()
@@ -73,6 +74,11 @@ else
     apt-get install -y --no-install-recommends "${APT_PACKAGES[@]}"
 fi
 
+stage "portable build tool chain (cargo xtask toolchain)"
+# cargo-zigbuild (cargo install, kept in ~/.cargo/bin) and zig (PyPI's ziglang
+# in target/zig-venv), pinned: they link the binary against glibc 2.17.
+cargo xtask toolchain
+
 stage "build the FMU (cargo xtask fmu)"
 cargo xtask fmu
 
@@ -91,6 +97,14 @@ for test_name in fmi_state fmi_abi_misuse; do
         --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect \
         "$binary" --test-threads=1 --skip random_call_sequences --skip parallel_threads
 done
+# The packaged, zig-linked binary as an importer loads it (the fmi crate, dlopen):
+# no invalid access, no use of uninitialised memory. Leaks are left out here:
+# the library's global instance registry is unmapped at dlclose, so valgrind
+# counts it as lost however the instances were freed.
+binary=$(cargo test --release --test fmi_crate_import --no-run --message-format=json 2>/dev/null \
+    | grep -o '"executable":"[^"]*"' | tail -n 1 | cut -d'"' -f4)
+echo "fmi_crate_import: $binary"
+valgrind --quiet --error-exitcode=1 --leak-check=no "$binary" --test-threads=1
 
 stage "Python environment ($VENV)"
 # Rebuilt when the pinned requirements change or the venv's Python is gone.
