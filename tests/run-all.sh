@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The project's one test command: system packages, the FMU, the Rust tests,
-# then the FMU under fmpy, libcosim and ecos. Stops at the first failing stage.
+# The project's one test command: system packages, the portable build tool chain, the FMU,
+# the Rust tests, then the FMU under fmpy, libcosim and ecos. Stops at the first failing stage.
 # Works on a fresh Debian machine as root; reruns skip what is already there.
 set -euo pipefail
 
