@@ -14,6 +14,20 @@
 //! - [`model`]: one module per element.
 //!
 //! Plain Rust: no FMI inside.
+//!
+//! ```
+//! use engine_ecu::{EngineEcu, Inputs, Params};
+//! let p = Params { anti_jerk_mode: 3, ..Params::default() };
+//! let w = 2500.0 * engine_ecu::params::RPM;
+//! let mut ecu = EngineEcu::new(&p, 0.0, &Inputs { torque_demand: -20.0, engine_speed: w, wheel_speed: w / 5.2 })?;
+//! ecu.set_inputs(&Inputs { torque_demand: 80.0, engine_speed: w, wheel_speed: w / 5.2 })?;
+//! ecu.advance_to(0.5)?;
+//! // Shaped through the band, delayed, built up: settled on the demand.
+//! assert!((ecu.outputs().engine_torque - 80.0).abs() < 1e-9);
+//! let restored = EngineEcu::from_state_values(&p, &ecu.state_values())?;
+//! assert_eq!(restored, ecu);
+//! # Ok::<(), String>(())
+//! ```
 
 mod ecu;
 pub mod model;

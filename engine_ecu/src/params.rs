@@ -108,7 +108,9 @@ pub struct Params {
     pub damping_limit: f64,
     /// Overall ratio of the engaged gear, engine speed over wheel speed,
     /// `antiJerk.gearRatio` [-]. Default 5.2: the paper's car in 3rd gear
-    /// (1.3 × final drive 4).
+    /// (1.3 × final drive 4). Changing it mid-run (a gear shift) steps the
+    /// speed difference; the high-pass lets the step through once and then
+    /// decays it, without the high-pass the correction would stay.
     pub gear_ratio: f64,
     /// Cut-off of the first-order high-pass on the speed difference,
     /// `antiJerk.highPassFrequency` [Hz]; 0 switches it off. Default 1 Hz: it
