@@ -184,8 +184,8 @@ impl EngineEcu {
     /// before the model's time, or not finite, is rejected and changes nothing.
     /// The delay line cannot overflow for a model built by [`EngineEcu::new`]
     /// or restored from checked state values (its capacity covers the longest
-    /// delay); should it, the error says so and the model stays at the last
-    /// task that fitted.
+    /// delay); should it, the error says so, and what came before the task
+    /// that did not fit stays done.
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), String> {
         if !t_end.is_finite() {
             return Err(format!("advance to t = {t_end}: must be a finite time"));
