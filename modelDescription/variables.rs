@@ -450,14 +450,7 @@ pub static VARIABLES: &[V] = &[
         description: "Contact laws: 0 exact piecewise with located switching points, 1 smoothed with sigma (paper)",
         access: Access::IntParam {
             get: |p: &Params| p.contact_model as i32,
-            set: |p: &mut Params, v: i32| {
-                p.contact_model = match v {
-                    0 => ContactModel::Exact,
-                    1 => ContactModel::Smoothed,
-                    _ => return false,
-                };
-                true
-            },
+            set: |p: &mut Params, v: i32| p.contact_model = if v == 0 { ContactModel::Exact } else { ContactModel::Smoothed },
         },
         dependencies: Dependencies::Unstated,
         derivative_of: None,
@@ -473,14 +466,7 @@ pub static VARIABLES: &[V] = &[
         description: "Damping: 0 constant modal matrix of the linearised model (paper), 1 element dampers acting in contact only",
         access: Access::IntParam {
             get: |p: &Params| p.damping_model as i32,
-            set: |p: &mut Params, v: i32| {
-                p.damping_model = match v {
-                    0 => DampingModel::ModalConstant,
-                    1 => DampingModel::ElementContact,
-                    _ => return false,
-                };
-                true
-            },
+            set: |p: &mut Params, v: i32| p.damping_model = if v == 0 { DampingModel::ModalConstant } else { DampingModel::ElementContact },
         },
         dependencies: Dependencies::Unstated,
         derivative_of: None,
@@ -496,14 +482,7 @@ pub static VARIABLES: &[V] = &[
         description: "Integration method: 0 RK4(3), 4 right-hand sides per step, the faster at the default tolerance; 1 Dormand-Prince 5(4), 6 per step, the faster from about 1e-7 down",
         access: Access::IntParam {
             get: |p: &Params| p.solver_method as i32,
-            set: |p: &mut Params, v: i32| {
-                p.solver_method = match v {
-                    0 => Method::Rk43,
-                    1 => Method::Dopri5,
-                    _ => return false,
-                };
-                true
-            },
+            set: |p: &mut Params, v: i32| p.solver_method = if v == 0 { Method::Rk43 } else { Method::Dopri5 },
         },
         dependencies: Dependencies::Unstated,
         derivative_of: None,

@@ -218,7 +218,7 @@ impl<M: Model> Instance<M> {
             }
             let mut params = self.params.clone();
             if let Some(message) = M::request_tolerance(&mut params, tol) {
-                self.take_parameters(params);
+                self.take_parameters(params)?;
                 self.log_event(|| message);
             }
         }
@@ -299,7 +299,7 @@ impl<M: Model> Instance<M> {
             return Err(format!("fmi2DoStep: step to {t_end} s passes the stopTime {stop} s set in fmi2SetupExperiment"));
         }
         self.inputs_pending = true;
-        self.apply_inputs();
+        self.apply_inputs()?;
         self.observation = None;
         let sim = self.sim.as_mut().expect("checked above");
         let result = M::advance(sim, t_end);
@@ -324,7 +324,7 @@ impl<M: Model> Instance<M> {
         if self.state == State::InitializationMode {
             self.ensure_simulation()?;
         }
-        self.apply_inputs();
+        self.apply_inputs()?;
         self.sim.as_mut().ok_or_else(|| format!("{function}: no simulation before initialisation"))
     }
 
@@ -425,7 +425,7 @@ impl<M: Model> Instance<M> {
         if self.state == State::InitializationMode {
             self.ensure_simulation()?;
         }
-        self.apply_inputs();
+        self.apply_inputs()?;
         let sim = self.sim.as_ref().ok_or("outputs are available only after initialisation")?;
         let o = M::observe(sim, &self.params);
         self.observation = Some(o);
@@ -533,7 +533,7 @@ impl<M: Model> Instance<M> {
         }
         if let Some(p) = candidate {
             self.validate(&p)?;
-            self.take_parameters(p);
+            self.take_parameters(p)?;
         }
         if inputs_set {
             self.inputs = inputs;
@@ -550,12 +550,13 @@ impl<M: Model> Instance<M> {
             let v = table.lookup(VarType::Integer, *vr, "fmi2SetInteger")?;
             self.check_settable(v, "fmi2SetInteger")?;
             let Access::IntParam { set, .. } = v.access else { unreachable!("only parameters are settable") };
-            if !set(&mut p, *x) {
+            if v.check_range(f64::from(*x), "fmi2SetInteger").is_err() {
                 return Err(format!("fmi2SetInteger: {} = {x} rejected: allowed values {}", v.name, v.range_text()));
             }
+            set(&mut p, *x);
         }
         self.validate(&p)?;
-        self.take_parameters(p);
+        self.take_parameters(p)?;
         Ok(fmi2OK)
     }
 
@@ -569,27 +570,29 @@ impl<M: Model> Instance<M> {
             set(&mut p, *x != fmi2False);
         }
         self.validate(&p)?;
-        self.take_parameters(p);
+        self.take_parameters(p)?;
         Ok(fmi2OK)
     }
 
-    fn take_parameters(&mut self, p: M::Params) {
+    /// Takes a checked parameter set; if the simulation refuses it, nothing changes.
+    fn take_parameters(&mut self, p: M::Params) -> Result<(), String> {
         if p == self.params {
-            return;
+            return Ok(());
         }
-        self.params = p;
-        self.derived = None;
-        self.observation = None;
         match self.state {
             // Before the run starts the model is rebuilt from scratch.
             State::Instantiated | State::InitializationMode => self.sim = None,
             // A tunable parameter changed mid-run: new laws, same state.
             _ => {
                 if let Some(sim) = self.sim.as_mut() {
-                    M::retune(sim, &self.params);
+                    M::retune(sim, &p)?;
                 }
             }
         }
+        self.params = p;
+        self.derived = None;
+        self.observation = None;
+        Ok(())
     }
 
     pub fn set_input_derivatives(&mut self, vrs: &[fmi2ValueReference], orders: &[i32], values: &[f64]) -> CallResult {
@@ -631,19 +634,20 @@ impl<M: Model> Instance<M> {
         self.inputs_pending = true;
     }
 
-    fn apply_inputs(&mut self) {
+    fn apply_inputs(&mut self) -> Result<(), String> {
         if !self.inputs_pending {
-            return;
+            return Ok(());
         }
-        self.inputs_pending = false;
         if let Some(t) = self.sim.as_ref().map(M::time) {
             let inputs = self.input_values(t);
             let sim = self.sim.as_mut().expect("checked above");
             match self.interface {
-                Interface::CoSimulation => M::set_inputs(sim, &inputs),
-                Interface::ModelExchange => M::set_inputs_frozen(sim, &inputs),
+                Interface::CoSimulation => M::set_inputs(sim, &inputs)?,
+                Interface::ModelExchange => M::set_inputs_frozen(sim, &inputs)?,
             }
         }
+        self.inputs_pending = false;
+        Ok(())
     }
 }
 

@@ -103,14 +103,15 @@ pub trait Model: Sized + 'static {
     /// A line for the log once initialised.
     fn started(sim: &Self::Simulation, params: &Self::Params) -> String;
     fn time(sim: &Self::Simulation) -> f64;
-    /// New inputs from now on.
-    fn set_inputs(sim: &mut Self::Simulation, inputs: &InputValues);
+    /// New inputs from now on (each already checked against its declared range).
+    fn set_inputs(sim: &mut Self::Simulation, inputs: &InputValues) -> Result<(), String>;
     /// Co-Simulation: advance to `t_end`. An error leaves the simulation at its
     /// last good time (`time`), and the step is discarded.
     fn advance(sim: &mut Self::Simulation, t_end: f64) -> Result<(), String>;
     fn observe(sim: &Self::Simulation, params: &Self::Params) -> Self::Observation;
-    /// A tunable parameter changed during the run.
-    fn retune(sim: &mut Self::Simulation, params: &Self::Params);
+    /// A tunable parameter changed during the run; an error leaves the
+    /// simulation as it was.
+    fn retune(sim: &mut Self::Simulation, params: &Self::Params) -> Result<(), String>;
 
     fn snapshot(sim: &Self::Simulation) -> Self::SimulationState;
     /// The simulation of a snapshot; `reusable` is this instance's current
@@ -124,8 +125,8 @@ pub trait Model: Sized + 'static {
 
     /// New inputs in continuous-time mode: the discrete states stay as they
     /// are (relations are frozen until the next event).
-    fn set_inputs_frozen(sim: &mut Self::Simulation, inputs: &InputValues) {
-        Self::set_inputs(sim, inputs);
+    fn set_inputs_frozen(sim: &mut Self::Simulation, inputs: &InputValues) -> Result<(), String> {
+        Self::set_inputs(sim, inputs)
     }
     fn continuous_states(_sim: &Self::Simulation, _x: &mut [f64]) {}
     /// New continuous states (finite, checked by the layer).

@@ -168,9 +168,10 @@ impl<M: Model> Snapshot<M> {
                 Access::RealParam { set, .. } => set(&mut params, r.f64()?),
                 Access::IntParam { set, .. } => {
                     let x = r.f64()?;
-                    if x.fract() != 0.0 || !(f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(&x) || !set(&mut params, x as i32) {
+                    if x.fract() != 0.0 || v.check_range(x, "").is_err() || !(f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(&x) {
                         return Err(format!("serialized state: invalid value {x} for {}", v.name));
                     }
+                    set(&mut params, x as i32);
                 }
                 Access::BoolParam { set, .. } => set(&mut params, r.f64()? != 0.0),
                 _ => {}

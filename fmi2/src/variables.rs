@@ -39,8 +39,8 @@ pub enum Access<M: Model> {
     /// A model input, stored in the instance's input slot `slot`.
     Input { slot: usize, start: f64 },
     RealParam { get: fn(&M::Params) -> f64, set: fn(&mut M::Params, f64) },
-    /// `set` returns false for a value outside the allowed set.
-    IntParam { get: fn(&M::Params) -> i32, set: fn(&mut M::Params, i32) -> bool },
+    /// The value is checked against the declared range before `set` sees it.
+    IntParam { get: fn(&M::Params) -> i32, set: fn(&mut M::Params, i32) },
     BoolParam { get: fn(&M::Params) -> bool, set: fn(&mut M::Params, bool) },
     /// Computed from the parameters (through the model's cached `Derived`).
     RealCalculated(fn(&M::Derived, &M::Params) -> f64),

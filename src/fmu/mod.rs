@@ -126,8 +126,9 @@ impl Model for DrivelineFmu {
         sim.time()
     }
 
-    fn set_inputs(sim: &mut Simulation, inputs: &InputValues) {
+    fn set_inputs(sim: &mut Simulation, inputs: &InputValues) -> Result<(), String> {
         sim.set_inputs(model_inputs(inputs));
+        Ok(())
     }
 
     fn advance(sim: &mut Simulation, t_end: f64) -> Result<(), String> {
@@ -138,8 +139,9 @@ impl Model for DrivelineFmu {
         sim.observe()
     }
 
-    fn retune(sim: &mut Simulation, p: &Params) {
+    fn retune(sim: &mut Simulation, p: &Params) -> Result<(), String> {
         sim.retune(p);
+        Ok(())
     }
 
     fn snapshot(sim: &Simulation) -> SimulationState {
@@ -166,9 +168,10 @@ impl Model for DrivelineFmu {
 
     /// The modes change only in event mode, where the friction's switching
     /// functions see the new inputs.
-    fn set_inputs_frozen(sim: &mut Simulation, inputs: &InputValues) {
+    fn set_inputs_frozen(sim: &mut Simulation, inputs: &InputValues) -> Result<(), String> {
         sim.plant.inputs = model_inputs(inputs);
         sim.solver.invalidate_derivative();
+        Ok(())
     }
 
     fn continuous_states(sim: &Simulation, x: &mut [f64]) {
