@@ -1,0 +1,3 @@
+from clunk_study.cli import main
+
+raise SystemExit(main())
