@@ -50,7 +50,10 @@ class PaperEvent:
         elif shape == "A":
             progress, rate = 1.0, 0.0
         elif shape == "B":
-            progress, rate = (s / SHAPE_TIME, 1.0 / SHAPE_TIME) if s < SHAPE_TIME else (1.0, 0.0)
+            # Within round-off of the ramp's end is its end: at t = 0.15 s, t - 0.1 s
+            # falls a few ulps short of 0.05 s and would ramp one more step.
+            ramping = s < SHAPE_TIME * (1.0 - 1e-12)
+            progress, rate = (s / SHAPE_TIME, 1.0 / SHAPE_TIME) if ramping else (1.0, 0.0)
         else:
             e = math.exp(-s / SHAPE_TIME)
             progress, rate = 1.0 - e, e / SHAPE_TIME

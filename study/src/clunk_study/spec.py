@@ -165,7 +165,8 @@ def load(path: Path | str, fmu_override: Path | None = None) -> Study:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
-        raise StudyError(path, [Problem(int(m.group(1)) if m else None, f"not valid TOML: {e}")]) from None
+        line = int(m.group(1)) if m else (len(text.splitlines()) if "end of document" in str(e) else None)
+        raise StudyError(path, [Problem(line, f"not valid TOML: {e}")]) from None
     check = _Checker(path, text)
     check.known_keys(doc, (), _KNOWN[()])
     for table in ("study", "fmu", "scenario", "design", "outputs", "plots"):
@@ -379,8 +380,8 @@ def _parameters(table: dict, model: ModelDescription, design: str, check: _Check
         if table:
             check.add(("parameters",), "a cases design takes its values from [[case]] tables, not [parameters]")
         return []
-    if not table:
-        check.add(("parameters",), f"a {design} design needs [parameters] to vary")
+    if not table and design != "grid":
+        check.add(("parameters",), f"a {design} design needs [parameters] to sample")
     random = design in ("monte-carlo", "latin-hypercube")
     parameters = []
     for name, given in table.items():
