@@ -15,8 +15,10 @@ import pandas as pd
 
 from clunk_study.spec import Heatmap, Study
 
-# Bootstrap resamples of the sensitivity indices (their confidence intervals).
-SENSITIVITY_RESAMPLES = 50
+# Bootstrap resamples of the first-order indices (their 95 % intervals).
+SENSITIVITY_RESAMPLES = 100
+# Slices of each parameter's range over which PAWN compares conditional distributions.
+PAWN_SLICES = 10
 
 
 def _label(study: Study, column: str) -> tuple[str, float, float]:
@@ -120,7 +122,9 @@ def histograms(study: Study, df: pd.DataFrame, columns: list[str], path: Path) -
     fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.6 * rows), squeeze=False)
     for ax, c in zip(axes.flat, columns, strict=False):
         v = _scaled(study, df, c)
-        ax.hist(v, bins=60, color="#3a6ea5")
+        whole = np.all(v == np.round(v))
+        bins = np.arange(v.min() - 0.5, v.max() + 1.5) if whole and np.ptp(v) < 200 else 60
+        ax.hist(v, bins=bins, color="#3a6ea5")
         p5, p50, p95 = np.percentile(v, [5, 50, 95])
         for q, style in ((p5, ":"), (p50, "--"), (p95, ":")):
             ax.axvline(q, color="k", linestyle=style, linewidth=0.8)
@@ -137,11 +141,15 @@ def histograms(study: Study, df: pd.DataFrame, columns: list[str], path: Path) -
 
 
 def sensitivity(study: Study, df: pd.DataFrame, outputs: list[str], seed: int) -> pd.DataFrame:
-    """Per output and parameter: the moment-independent delta index and the
-    first-order Sobol index estimated from the same sample (SALib, with
-    bootstrap 95 % intervals), and Spearman's rank correlation, which gives
-    the direction. Rows ranked by delta within each output."""
-    from SALib.analyze import delta
+    """Per output and parameter: the first-order index S1 by RBD-FAST (the
+    share of the output's variance the parameter explains alone, with a
+    bootstrap 95 % interval), the moment-independent PAWN index (median
+    Kolmogorov-Smirnov distance between the output's distribution and its
+    distribution with the parameter fixed, which also sees effects that are
+    not linear or monotonic), both by SALib on the sample as drawn, and
+    Spearman's rank correlation, which gives the direction. Ranked by S1
+    within each output."""
+    from SALib.analyze import pawn, rbd_fast
 
     names = [p.name for p in study.parameters]
     x = df[names].to_numpy(dtype=float)
@@ -155,24 +163,24 @@ def sensitivity(study: Study, df: pd.DataFrame, outputs: list[str], seed: int) -
         y = df[out].to_numpy(dtype=float)
         if np.ptp(y) == 0:
             continue
-        s = delta.analyze(problem, x, y, num_resamples=SENSITIVITY_RESAMPLES, seed=seed, print_to_console=False)
+        first = rbd_fast.analyze(problem, x, y, num_resamples=SENSITIVITY_RESAMPLES, seed=seed)
+        moment_free = pawn.analyze(problem, x, y, S=PAWN_SLICES, seed=seed)
         ranks = df[[*names, out]].rank()
         for j, name in enumerate(names):
             rows.append(
                 {
                     "output": out,
                     "parameter": name,
-                    "delta": s["delta"][j],
-                    "delta_conf": s["delta_conf"][j],
-                    "S1": s["S1"][j],
-                    "S1_conf": s["S1_conf"][j],
-                    "spearman": ranks[name].corr(ranks[out]),
+                    "S1": float(first["S1"][j]),
+                    "S1_conf": float(first["S1_conf"][j]),
+                    "pawn_median": float(moment_free["median"][j]),
+                    "spearman": float(ranks[name].corr(ranks[out])),
                 }
             )
     ranking = pd.DataFrame(rows)
     if ranking.empty:
         return ranking
-    return ranking.sort_values(["output", "delta"], ascending=[True, False], kind="stable").reset_index(drop=True)
+    return ranking.sort_values(["output", "S1"], ascending=[True, False], kind="stable").reset_index(drop=True)
 
 
 def sensitivity_plot(ranking: pd.DataFrame, path: Path) -> Path:
@@ -183,15 +191,17 @@ def sensitivity_plot(ranking: pd.DataFrame, path: Path) -> Path:
         r = ranking[ranking["output"] == out].iloc[::-1]
         y = np.arange(len(r))
         colours = ["#b8432f" if s > 0 else "#3a6ea5" for s in r["spearman"]]
-        ax.barh(y - 0.2, r["S1"], height=0.4, xerr=r["S1_conf"], color=colours, label="first-order Sobol S1")
-        ax.barh(y + 0.2, r["delta"], height=0.4, xerr=r["delta_conf"], color=colours, alpha=0.45, label="delta")
+        ax.barh(y + 0.2, r["S1"].clip(lower=0), height=0.4, xerr=r["S1_conf"], color=colours, label="S1 (RBD-FAST)")
+        ax.barh(y - 0.2, r["pawn_median"], height=0.4, color=colours, alpha=0.45, label="PAWN (median KS)")
         ax.set_yticks(y, [f"{p} ({s:+.2f})" for p, s in zip(r["parameter"], r["spearman"], strict=True)], fontsize=8)
-        ax.set_xlim(0, max(0.05, float((r[["S1", "delta"]].max().max()) * 1.15)))
+        ax.set_xlim(0, max(0.05, float(r[["S1", "pawn_median"]].max().max()) * 1.15))
         ax.set_title(out, fontsize=10)
     for ax in list(axes.flat)[len(outputs) :]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=7, loc="lower right")
-    fig.suptitle("Sensitivity: S1 (solid), delta (light); red raises the output, blue lowers it (Spearman)", fontsize=9)
+    fig.suptitle(
+        "Sensitivity: S1 (solid), PAWN (light); red raises the output, blue lowers it (Spearman in brackets)", fontsize=9
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
