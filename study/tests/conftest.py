@@ -72,20 +72,14 @@ class Cluster:
         self.directory = directory
         port = _free_port()
         self.address = f"tcp://127.0.0.1:{port}"
-        self.scheduler = _dask(
-            "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard", "--no-show",
-            log=directory / "scheduler.log",
-        )  # fmt: skip
+        args = ["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard", "--no-show"]
+        self.scheduler = _dask(*args, log=directory / "scheduler.log")
         self.workers: list[subprocess.Popen] = []
         try:
             for i in range(workers):
-                self.workers.append(
-                    _dask(
-                        "worker", self.address, "--host", "127.0.0.1", "--no-dashboard", "--nthreads", "1",
-                        "--no-nanny", "--name", f"worker-{i}", "--death-timeout", "30",
-                        log=directory / f"worker-{i}.log",
-                    )  # fmt: skip
-                )
+                args = ["worker", self.address, "--host", "127.0.0.1", "--no-dashboard", "--nthreads", "1"]
+                args += ["--no-nanny", "--name", f"worker-{i}", "--death-timeout", "30"]
+                self.workers.append(_dask(*args, log=directory / f"worker-{i}.log"))
             self.wait_for_workers(workers)
         except BaseException:
             self.stop()

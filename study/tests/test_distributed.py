@@ -67,7 +67,7 @@ def test_the_command_on_a_cluster_gives_the_serial_table(cluster, study_file, se
     run = subprocess.run(
         [sys.executable, "-m", "clunk_study", "run", str(study_file), "--scheduler", cluster.address,
          "--out", str(out), "--no-progress", "--no-plots"],
-        capture_output=True, text=True, timeout=300,
+        check=False, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert run.returncode == 0, run.stderr + cluster.logs()
     table, meta = results.read(out / "results.parquet")

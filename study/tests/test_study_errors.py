@@ -302,7 +302,11 @@ def test_systems_are_not_supported_yet(write_study, body, line, words):
 def test_the_command_prints_the_error_and_exits_2(write_study):
     path = write_study(HEAD + '\n[parameters]\n"finalDrive.backlsah" = [4e-5]\n')
     run = subprocess.run(
-        [sys.executable, "-m", "clunk_study", "run", str(path), "--serial"], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "clunk_study", "run", str(path), "--serial"],
+        check=False,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert run.returncode == 2, run
     assert run.stderr.strip().startswith(f"{path}:8: unknown variable `finalDrive.backlsah`"), run.stderr

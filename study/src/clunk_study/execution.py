@@ -11,6 +11,7 @@ workers.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
@@ -102,17 +103,10 @@ def run_batch(plugin_name: str, batch: list[tuple[int, dict]]) -> list[CaseResul
     return [runner.run(index, settings) for index, settings in batch]
 
 
-def run_dask(
-    plan: RunPlan,
-    cases: Sequence[Case],
-    *,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    size: int | None = None,
-    progress: Progress | None = None,
-) -> list[CaseResult]:
-    """Every case on Dask: an existing cluster at `scheduler`, else a local one
-    with `workers` processes (default: a worker per core) of one thread each."""
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None):
+    """A client of the cluster at `scheduler`, else of a local cluster with
+    `workers` processes (default: a worker per core) of one thread each."""
     logging.getLogger("distributed").setLevel(logging.WARNING)
     cluster = None
     if scheduler is None:
@@ -128,38 +122,63 @@ def run_dask(
     else:
         client = Client(scheduler, timeout="20s")
     try:
-        threads = sum(w["nthreads"] for w in client.scheduler_info(n_workers=-1)["workers"].values())
-        if threads == 0:
-            client.wait_for_workers(1, timeout=60)
-            threads = sum(w["nthreads"] for w in client.scheduler_info(n_workers=-1)["workers"].values())
-        name = f"clunk-study-{uuid.uuid4().hex[:12]}"
-        client.register_plugin(StudyPlugin(plan, name), name=name)
-        try:
-            parts = batches(cases, size or batch_size(len(cases), threads))
-            futures = {
-                client.submit(run_batch, name, part, key=f"{name}-batch-{i}", pure=False): part for i, part in enumerate(parts)
-            }
-            results: dict[int, CaseResult] = {}
-            for future in as_completed(futures):
-                part = futures[future]
-                try:
-                    done = future.result()
-                except Exception as e:
-                    # A batch that kept killing its workers, or a fault outside any case.
-                    why = f"batch lost: {type(e).__name__}: {e}"
-                    done = [CaseResult(index, [math.nan] * len(plan.output_columns), "lost", why, math.nan) for index, _ in part]
-                for r in done:
-                    results[r.index] = r
-                if progress:
-                    progress(len(done))
-                future.release()
-        finally:
-            try:
-                client.unregister_worker_plugin(name)
-            except Exception as e:
-                print(f"clunk-study: could not remove the worker plugin {name}: {e}", file=sys.stderr)
-        return [results[c.index] for c in cases]
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def run_dask(
+    plan: RunPlan,
+    cases: Sequence[Case],
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    size: int | None = None,
+    progress: Progress | None = None,
+) -> list[CaseResult]:
+    """Every case on Dask: on the cluster at `scheduler`, else on a local one."""
+    with dask_client(scheduler, workers) as client:
+        return run_on(client, plan, cases, size=size, progress=progress)
+
+
+def run_on(
+    client: Client, plan: RunPlan, cases: Sequence[Case], *, size: int | None = None, progress: Progress | None = None
+) -> list[CaseResult]:
+    """Every case on the cluster of `client`, in batches of `size` (default from the worker threads)."""
+    threads = _threads(client)
+    if threads == 0:
+        client.wait_for_workers(1, timeout=60)
+        threads = _threads(client)
+    name = f"clunk-study-{uuid.uuid4().hex[:12]}"
+    client.register_plugin(StudyPlugin(plan, name), name=name)
+    try:
+        parts = batches(cases, size or batch_size(len(cases), threads))
+        futures = {
+            client.submit(run_batch, name, part, key=f"{name}-batch-{i}", pure=False): part for i, part in enumerate(parts)
+        }
+        results: dict[int, CaseResult] = {}
+        for future in as_completed(futures):
+            part = futures[future]
+            try:
+                done = future.result()
+            except Exception as e:
+                # A batch that kept killing its workers, or a fault outside any case.
+                why = f"batch lost: {type(e).__name__}: {e}"
+                done = [CaseResult(index, [math.nan] * len(plan.output_columns), "lost", why, math.nan) for index, _ in part]
+            for r in done:
+                results[r.index] = r
+            if progress:
+                progress(len(done))
+            future.release()
+    finally:
+        try:
+            client.unregister_worker_plugin(name)
+        except Exception as e:
+            print(f"clunk-study: could not remove the worker plugin {name}: {e}", file=sys.stderr)
+    return [results[c.index] for c in cases]
+
+
+def _threads(client: Client) -> int:
+    return sum(w["nthreads"] for w in client.scheduler_info(n_workers=-1)["workers"].values())

@@ -151,11 +151,22 @@ class Runner:
         self._true = c_int(1)
         self._times = [c_double(t) for t in s.times]
         self._sets = [None if x is None else (_array(fmi2Real, x[0]), _array(fmi2Real, x[1])) for x in s.sets]
+        # The schedule as runs: (inputs to set first or None, the communication points of the run).
+        self._segments: list[tuple[tuple | None, list[c_double]]] = []
+        for change, t in zip(self._sets, self._times, strict=True):
+            if change is not None or not self._segments:
+                self._segments.append((change, []))
+            self._segments[-1][1].append(t)
         # Communication points (step ends) from which peaks are taken.
         self._peak_after = [t + p.step >= p.peak_from - 1e-12 for t in s.times]
         self._peak_vrs = _array(fmi2ValueReference, [x[2].value_reference for x in p.peaks])
         self._n_peaks = c_size_t(len(p.peaks))
         self._peak_buffer = (fmi2Real * max(1, len(p.peaks)))()
+        # Final outputs by type: one getter call per type.
+        groups: dict[str, list[Slot]] = {}
+        for slot in p.finals:
+            groups.setdefault("Integer" if slot.type == "Enumeration" else slot.type, []).append(slot)
+        self._final_groups = [(kind, slots, [x.value_reference for x in slots]) for kind, slots in groups.items()]
 
     def close(self) -> None:
         if self.slave is not None:
@@ -216,15 +227,45 @@ class Runner:
         s.exitInitializationMode()
 
         component = c_void_p(s.component)
+        if p.peaks:
+            high, low = self._stepped_with_peaks(component)
+        else:
+            self._stepped(component)
+        outputs = self._finals()
+        for i, (_, kind, _) in enumerate(p.peaks):
+            outputs.append({"max": high[i], "min": low[i]}.get(kind, max(abs(high[i]), abs(low[i]))))
+        s.terminate()
+        return outputs
+
+    def _stepped(self, component) -> None:
+        """Steps to the stop time, setting inputs where the schedule changes them.
+        Runs of steps without a change are tight loops of fmi2DoStep alone."""
         n_in, vrs, orders, h, true = self._n_inputs, self._input_vrs, self._orders, self._h, self._true
         do_step, set_real, set_derivatives = self._do_step, self._set_real, self._set_derivatives
-        peaks = p.peaks
-        if peaks:
-            get_real, peak_vrs, n_peaks, buffer = self._get_real, self._peak_vrs, self._n_peaks, self._peak_buffer
-            high = [-math.inf] * len(peaks)
-            low = [math.inf] * len(peaks)
-            if p.peak_from <= 0.0:
-                self._observe(component, high, low)
+        for change, times in self._segments:
+            if change is not None:
+                t = times[0]
+                status = set_real(component, vrs, n_in, change[0])
+                if status > 1:
+                    raise FmiStatusError("fmi2SetReal", status, t.value)
+                status = set_derivatives(component, vrs, n_in, orders, change[1])
+                if status > 1:
+                    raise FmiStatusError("fmi2SetRealInputDerivatives", status, t.value)
+            for t in times:
+                status = do_step(component, t, h, true)
+                if status > 1:
+                    raise FmiStatusError("fmi2DoStep", status, t.value)
+
+    def _stepped_with_peaks(self, component) -> tuple[list[float], list[float]]:
+        """As `_stepped`, reading the peaked outputs (one fmi2GetReal) after each step."""
+        p = self.plan
+        n_in, vrs, orders, h, true = self._n_inputs, self._input_vrs, self._orders, self._h, self._true
+        do_step, set_real, set_derivatives = self._do_step, self._set_real, self._set_derivatives
+        get_real, peak_vrs, n_peaks, buffer = self._get_real, self._peak_vrs, self._n_peaks, self._peak_buffer
+        count = len(p.peaks)
+        high, low = [-math.inf] * count, [math.inf] * count
+        if p.peak_from <= 0.0:
+            self._observe(component, high, low)
         for k, t in enumerate(self._times):
             change = self._sets[k]
             if change is not None:
@@ -237,19 +278,15 @@ class Runner:
             status = do_step(component, t, h, true)
             if status > 1:
                 raise FmiStatusError("fmi2DoStep", status, t.value)
-            if peaks and self._peak_after[k]:
+            if self._peak_after[k]:
                 status = get_real(component, peak_vrs, n_peaks, buffer)
                 if status > 1:
                     raise FmiStatusError("fmi2GetReal", status, t.value + p.step)
-                for i in range(len(peaks)):
+                for i in range(count):
                     x = buffer[i]
                     high[i] = max(high[i], x)
                     low[i] = min(low[i], x)
-        outputs = self._finals()
-        for i, (_, kind, _) in enumerate(peaks):
-            outputs.append({"max": high[i], "min": low[i]}.get(kind, max(abs(high[i]), abs(low[i]))))
-        s.terminate()
-        return outputs
+        return high, low
 
     def _observe(self, component, high: list[float], low: list[float]) -> None:
         self._get_real(component, self._peak_vrs, self._n_peaks, self._peak_buffer)
@@ -260,11 +297,7 @@ class Runner:
     def _finals(self) -> list:
         s = self.slave
         values: dict[str, object] = {}
-        groups: dict[str, list[Slot]] = {}
-        for slot in self.plan.finals:
-            groups.setdefault("Integer" if slot.type == "Enumeration" else slot.type, []).append(slot)
-        for kind, slots in groups.items():
-            vrs = [x.value_reference for x in slots]
+        for kind, slots, vrs in self._final_groups:
             got = {"Real": s.getReal, "Integer": s.getInteger, "Boolean": s.getBoolean}[kind](vrs)
             values.update({x.name: v for x, v in zip(slots, got, strict=True)})
         return [values[x.name] for x in self.plan.finals]
