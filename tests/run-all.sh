@@ -110,4 +110,10 @@ stage "FMU tests (pytest tests/python)"
 # Cache beside the tests, where .gitignore expects it.
 "$VENV/bin/python" -m pytest tests/python -v -ra -o cache_dir=tests/python/.pytest_cache
 
+stage "Design studies (ruff, pytest study/tests)"
+# study/run.sh builds study/.venv from study/requirements.lock, rebuilt when it changes.
+bash study/run.sh --install
+study/.venv/bin/ruff check study
+study/.venv/bin/python -m pytest study/tests -v -ra -o cache_dir=study/.pytest_cache
+
 finish_stage
