@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import math
 
-from clunk_study import design, execution, plan, runner, spec
+import pandas as pd
+
+from clunk_study import design, execution, plan, results, runner, spec
 
 STUDY = """\
 [fmu]
@@ -41,7 +43,7 @@ absmax = ["torque.engine"]
 """
 
 
-def test_reset_instance_matches_a_fresh_one_and_failures_are_recorded(write_study):
+def test_reset_instance_matches_a_fresh_one_and_failures_are_recorded(write_study, tmp_path):
     study = spec.load(write_study(STUDY))
     cases = design.cases(study)
     run_plan = plan.make_plan(study)
@@ -60,6 +62,14 @@ def test_reset_instance_matches_a_fresh_one_and_failures_are_recorded(write_stud
         (fresh,) = execution.run_serial(run_plan, [case])
         assert fresh.outputs == r.outputs, case.label
     assert again.outputs == default.outputs
+    table = results.table(study, cases, reused)
+    assert list(table["status"]) == ["ok", "ok", "discard", "ok"]
+    assert table["clunk.impacts"].isna().tolist() == [False, False, True, False]
+    assert list(table["clunk.Q4.label"])[2] == "" and list(table["label"]) == [c.label for c in cases]
+    # Through Parquet and back, unchanged (nullable integers included).
+    results.write(table, tmp_path / "t.parquet", {})
+    again_read, _ = results.read(tmp_path / "t.parquet")
+    pd.testing.assert_frame_equal(again_read, table, check_exact=True)
 
 
 def test_peaks_of_the_engine_torque_are_the_tip_in_s(write_study):

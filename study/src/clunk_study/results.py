@@ -36,11 +36,18 @@ def table(study: Study, cases: Sequence[Case], results: Sequence[CaseResult]) ->
         row.update(status=r.status, message=r.message, wall_time=r.wall_time)
         rows.append(row)
     df = pd.DataFrame(rows)
+    ok = df["status"] == "ok"
     for v in study.finals:
-        if v.type in ("Integer", "Enumeration") and (df["status"] == "ok").all():
-            df[v.name] = df[v.name].astype("int64")
-    if "clunk.Q4" in df and (df["status"] == "ok").all():
-        df["clunk.Q4.label"] = [Q4_LABELS[int(x)] if 0 <= int(x) < len(Q4_LABELS) else "?" for x in df["clunk.Q4"]]
+        # Nullable: a failed case has no value.
+        if v.type in ("Integer", "Enumeration"):
+            df[v.name] = pd.array([int(x) if good else pd.NA for x, good in zip(df[v.name], ok, strict=True)], dtype="Int64")
+        elif v.type == "Boolean":
+            df[v.name] = pd.array([bool(x) if good else pd.NA for x, good in zip(df[v.name], ok, strict=True)], dtype="boolean")
+    if "clunk.Q4" in df:
+        df["clunk.Q4.label"] = [
+            (Q4_LABELS[int(x)] if 0 <= int(x) < len(Q4_LABELS) else "?") if good else ""
+            for x, good in zip(df["clunk.Q4"], ok, strict=True)
+        ]
     return df
 
 
