@@ -54,6 +54,17 @@ def _rust(binary: Path, input_file: Path, cases: int) -> dict:
     return result
 
 
+def _rust_processes(binary: Path, input_file: Path, cases: int, processes: int) -> float:
+    """Cases per second of `processes` baseline processes running at once, by
+    the wall time until the last ends: what the machine itself gives."""
+    start = time.perf_counter()
+    running = [subprocess.Popen([str(binary), str(input_file), str(cases)], stdout=subprocess.DEVNULL) for _ in range(processes)]
+    for r in running:
+        if r.wait() != 0:
+            raise RuntimeError(f"{binary} failed")
+    return processes * cases / (time.perf_counter() - start)
+
+
 def _worker_cpu(client) -> float:
     """CPU time the client's workers have used so far [s]."""
     import psutil
@@ -95,7 +106,7 @@ def main(args) -> int:
     if binary is None:
         subprocess.run(["cargo", "build", "--release", "--example", "study_baseline"], check=True)
         binary = Path("target/release/examples/study_baseline")
-    rates: dict[str, list[float]] = {k: [] for k in ("rust", "serial", "dask1", "dask2", "naive")}
+    rates: dict[str, list[float]] = {k: [] for k in ("rust", "serial", "dask1", "dask2", "naive", "rust_1proc", "rust_2proc")}
     # Per-case medians of wall time, and CPU time per case [s].
     medians: dict[str, list[float]] = {k: [] for k in ("rust", "serial", "dask1")}
     cpu: dict[str, list[float]] = {k: [] for k in ("rust", "serial", "dask1", "dask2")}
@@ -124,6 +135,8 @@ def main(args) -> int:
                     medians[key].append(statistics.median(x.wall_time for x in got))
                 assert all(x.outputs == serial[0].outputs for x in got), "every case is the same case"
             rates["naive"].append(_naive(args))
+            rates["rust_1proc"].append(_rust_processes(binary, args.input, args.cases, 1))
+            rates["rust_2proc"].append(_rust_processes(binary, args.input, args.cases, 2))
             load.append(os.getloadavg()[0])
             print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.0f}/s" for k, v in rates.items()), file=sys.stderr)
     q_rust, q_study = rust["q"], serial[0].outputs[:3]
@@ -147,6 +160,7 @@ def main(args) -> int:
         "dask1_over_naive": median["dask1"] / median["naive"],
         "efficiency_1_to_2_workers": median["dask2"] / (2 * median["dask1"]),
         "efficiency_best_rounds": best["dask2"] / (2 * best["dask1"]),
+        "efficiency_rust_1_to_2_processes": median["rust_2proc"] / (2 * median["rust_1proc"]),
         "same_case_q_rust_vs_study": [q_rust, q_study],
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
@@ -160,6 +174,7 @@ default tip-in, {args.cases} cases per measurement, median of {args.rounds} roun
   Dask, 1 worker                  {median["dask1"]:8.0f} cases/s  ({ms["dask1"]:.2f} ms)
   Dask, 2 workers                 {median["dask2"]:8.0f} cases/s  ({median["dask2"] / 2:.0f} per core)
   fmpy simulate_fmu loop          {median["naive"]:8.0f} cases/s  ({ms["naive"]:.1f} ms)
+  Rust library, 2 processes       {median["rust_2proc"]:8.0f} cases/s  (1 process {median["rust_1proc"]:.0f}, same timing)
   CPU time a case [ms]: Rust {cpu_ms["rust"]:.2f}, serial {cpu_ms["serial"]:.2f}, \
 Dask worker {cpu_ms["dask1"]:.2f} (2 workers {cpu_ms["dask2"]:.2f})
   median wall time a case [ms]: Rust {case_median_ms["rust"]:.2f}, serial {case_median_ms["serial"]:.2f}, \
@@ -169,7 +184,8 @@ Dask worker {case_median_ms["dask1"]:.2f}
   (serial runner: {100 * summary["overhead_of_a_case_serial"]:.0f} % of its wall time)
   Dask 1 worker against the simulate_fmu loop: {summary["dask1_over_naive"]:.1f}x
   1 -> 2 workers: efficiency {100 * summary["efficiency_1_to_2_workers"]:.0f} % \
-(best rounds {100 * summary["efficiency_best_rounds"]:.0f} %)
+(best rounds {100 * summary["efficiency_best_rounds"]:.0f} %); \
+the Rust library, 1 -> 2 processes: {100 * summary["efficiency_rust_1_to_2_processes"]:.0f} %
   same case, Q1-Q3: Rust {q_rust[0]:.6f} {q_rust[1]:.3f} {q_rust[2]:.6f}; study {q_study[0]:.6f} {q_study[1]:.3f} {q_study[2]:.6f}
 wrote {args.json}"""
     )
