@@ -72,12 +72,13 @@ class Cluster:
         self.directory = directory
         port = _free_port()
         self.address = f"tcp://127.0.0.1:{port}"
-        args = ["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard", "--no-show"]
+        args = ["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard", "--dashboard-address", "127.0.0.1:0"]
         self.scheduler = _dask(*args, log=directory / "scheduler.log")
         self.workers: list[subprocess.Popen] = []
         try:
             for i in range(workers):
-                args = ["worker", self.address, "--host", "127.0.0.1", "--no-dashboard", "--nthreads", "1"]
+                args = ["worker", self.address, "--host", "127.0.0.1", "--no-dashboard", "--dashboard-address", "127.0.0.1:0"]
+                args += ["--nthreads", "1"]
                 args += ["--no-nanny", "--name", f"worker-{i}", "--death-timeout", "30"]
                 self.workers.append(_dask(*args, log=directory / f"worker-{i}.log"))
             self.wait_for_workers(workers)

@@ -114,7 +114,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             n_workers=workers or os.cpu_count() or 1,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            # Everything on the loopback interface; the scheduler's HTTP server
+            # (health, metrics) on a free port, so that two clusters can coexist.
+            dashboard_address="127.0.0.1:0",
             host="127.0.0.1",
             silence_logs=logging.WARNING,
         )
