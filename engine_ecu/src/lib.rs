@@ -13,7 +13,8 @@
 //!   table of parameter names and units;
 //! - [`model`]: one module per element.
 //!
-//! Plain Rust: no FMI inside.
+//! The model itself is plain Rust; [`fmu`] serves it as the FMU `EngineEcu`
+//! through the project's shared FMI 2.0 layer.
 //!
 //! ```
 //! use engine_ecu::{EngineEcu, Inputs, Params};
@@ -30,6 +31,7 @@
 //! ```
 
 mod ecu;
+pub mod fmu;
 pub mod model;
 pub mod params;
 mod state;

@@ -11,6 +11,7 @@
 #![allow(non_upper_case_globals)]
 
 pub mod abi;
+pub mod guid;
 pub mod instance;
 pub mod logging;
 pub mod model;

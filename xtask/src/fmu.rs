@@ -1,44 +1,89 @@
-//! `cargo xtask fmu [--target TRIPLE...]`: release build, then `target/fmu/DrivelineClunk.fmu`
-//! with one binary per target (see `platform` for the folders).
+//! `cargo xtask fmu [--target TRIPLE...]`: release builds, then
+//! `target/fmu/DrivelineClunk.fmu` and `target/fmu/EngineEcu.fmu`, each with
+//! one binary per target (see `platform` for the folders).
 //!
-//! The archive is reproducible: fixed entry order, fixed timestamps
+//! Each FMU's model description and documentation page come from its own
+//! crate (its `fmu_files` example), so this task links no model's exports.
+//! The archives are reproducible: fixed entry order, fixed timestamps
 //! (1980-01-01, the zip epoch) and fixed permissions.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
-use driveline_clunk::fmu::{self, MODEL_IDENTIFIER};
 use zip::write::SimpleFileOptions;
 
 use crate::{binaries, platform};
 
-/// The icon importers show for the FMU (rendered from `modelDescription/model.svg`).
-const MODEL_ICON: &[u8] = include_bytes!("../../modelDescription/model.png");
+/// An FMU this project builds: its crate, and the names it goes by.
+pub struct FmuCrate {
+    pub package: &'static str,
+    /// The crate's library name (the built file is named after it).
+    pub lib_name: &'static str,
+    pub model_identifier: &'static str,
+    /// The crate's folder, relative to the project root.
+    pub dir: &'static str,
+}
+
+pub const DRIVELINE: FmuCrate = FmuCrate { package: "clunk-fmu", lib_name: "driveline_clunk", model_identifier: "DrivelineClunk", dir: "." };
+pub const ENGINE_ECU: FmuCrate = FmuCrate { package: "engine-ecu", lib_name: "engine_ecu", model_identifier: "EngineEcu", dir: "engine_ecu" };
+pub const ALL: [&FmuCrate; 2] = [&DRIVELINE, &ENGINE_ECU];
 
 pub fn project_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the project").to_path_buf()
 }
 
-pub fn fmu_path() -> PathBuf {
-    project_root().join("target/fmu").join(format!("{MODEL_IDENTIFIER}.fmu"))
+impl FmuCrate {
+    pub fn fmu_path(&self) -> PathBuf {
+        project_root().join("target/fmu").join(format!("{}.fmu", self.model_identifier))
+    }
 }
 
 pub fn run(args: &[String]) -> Result<(), String> {
-    let path = build_for(&platform::parse_target_args(args)?)?;
-    println!("wrote {}", path.display());
+    let targets = platform::parse_target_args(args)?;
+    for fmu in ALL {
+        let path = package(fmu, &targets)?;
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }
 
-/// Builds the shared library in release for this machine and packages it; returns the .fmu path.
+/// Builds DrivelineClunk for this machine and packages it; returns the .fmu path.
 pub fn build() -> Result<PathBuf, String> {
-    build_for(&[])
+    package(&DRIVELINE, &[])
+}
+
+/// Builds both FMUs for this machine; returns their paths (DrivelineClunk, EngineEcu).
+pub fn build_all() -> Result<(PathBuf, PathBuf), String> {
+    Ok((package(&DRIVELINE, &[])?, package(&ENGINE_ECU, &[])?))
+}
+
+/// The model description and documentation page, written by the crate itself.
+fn generated_files(fmu: &FmuCrate) -> Result<(Vec<u8>, Vec<u8>), String> {
+    let root = project_root();
+    let dir = root.join("target/fmu/generated").join(fmu.model_identifier);
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(&root)
+        .args(["run", "--quiet", "--package", fmu.package, "--example", "fmu_files", "--"])
+        .arg(&dir)
+        .status()
+        .map_err(|e| format!("running the fmu_files example of {}: {e}", fmu.package))?;
+    if !status.success() {
+        return Err(format!("the fmu_files example of {} failed", fmu.package));
+    }
+    let read = |name: &str| std::fs::read(dir.join(name)).map_err(|e| format!("reading {name} of {}: {e}", fmu.model_identifier));
+    Ok((read("modelDescription.xml")?, read("documentation/index.html")?))
 }
 
 /// Builds the shared library for each target triple (this machine's when none) into one .fmu.
-pub fn build_for(targets: &[String]) -> Result<PathBuf, String> {
+fn package(fmu: &FmuCrate, targets: &[String]) -> Result<PathBuf, String> {
     let root = project_root();
-    let binaries = binaries::build(&root, "clunk-fmu", "driveline_clunk", MODEL_IDENTIFIER, targets)?;
-    let out = fmu_path();
+    let binaries = binaries::build(&root, fmu.package, fmu.lib_name, fmu.model_identifier, targets)?;
+    let (model_description, documentation) = generated_files(fmu)?;
+    // The icon importers show, rendered from the crate's modelDescription/model.svg.
+    let icon = std::fs::read(root.join(fmu.dir).join("modelDescription/model.png")).ok();
+    let out = fmu.fmu_path();
     std::fs::create_dir_all(out.parent().expect("has a parent")).map_err(|e| e.to_string())?;
     let file = std::fs::File::create(&out).map_err(|e| format!("creating {}: {e}", out.display()))?;
     let mut zip = zip::ZipWriter::new(file);
@@ -46,12 +91,10 @@ pub fn build_for(targets: &[String]) -> Result<PathBuf, String> {
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
-    let mut entries: Vec<(String, Vec<u8>)> = vec![
-        ("modelDescription.xml".into(), fmu::model_description_xml().into_bytes()),
-        ("model.png".into(), MODEL_ICON.to_vec()),
-    ];
+    let mut entries: Vec<(String, Vec<u8>)> = vec![("modelDescription.xml".into(), model_description)];
+    entries.extend(icon.map(|png| ("model.png".to_string(), png)));
     entries.extend(binaries.into_iter().map(|b| (b.fmu_path, b.bytes)));
-    entries.push(("documentation/index.html".into(), fmu::documentation_html().into_bytes()));
+    entries.push(("documentation/index.html".into(), documentation));
     for (name, bytes) in entries {
         zip.start_file(name.as_str(), opts).map_err(|e| format!("zip {name}: {e}"))?;
         zip.write_all(&bytes).map_err(|e| format!("zip {name}: {e}"))?;
