@@ -11,6 +11,8 @@
 #![allow(non_upper_case_globals)]
 
 pub mod abi;
+#[cfg(feature = "conformance")]
+pub mod conformance;
 pub mod guid;
 pub mod instance;
 pub mod logging;

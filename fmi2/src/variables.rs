@@ -22,7 +22,7 @@ pub enum Variability {
     Continuous,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum VarType {
     Real,
     Integer,
