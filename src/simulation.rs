@@ -345,3 +345,6 @@ impl Simulation {
         self.solver.invalidate_derivative();
     }
 }
+
+#[cfg(test)]
+mod tests;
