@@ -6,6 +6,7 @@ use crate::model::driveline::{Friction, N_STATES, SPEED};
 use crate::model::lash::Contact;
 use crate::metrics::ClunkMetrics;
 use crate::model::driveline::FINAL_DRIVE;
+use crate::model::layout::DIFFERENTIAL;
 use crate::model::params::DampingModel;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
 use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, Method, SolverError, Stats};
@@ -32,27 +33,30 @@ pub struct Plant {
 }
 
 impl Plant {
-    fn final_drive_impact(&mut self, t: f64, flank: Contact) {
-        self.impacts.count[FINAL_DRIVE] += 1;
-        self.metrics.impact(t, flank.as_i32() as i8);
+    /// Lash `l` closed at `t` on `flank`; the final drive's impacts are the
+    /// clunk metrics' too.
+    fn impact(&mut self, l: usize, t: f64, flank: Contact) {
+        self.impacts.count[l] += 1;
+        if l == FINAL_DRIVE {
+            self.metrics.impact(t, flank.as_i32() as i8);
+        }
     }
 
     fn sample_metrics(&mut self, t: f64, y: &[f64; N_STATES], accel_differential: f64) {
-        let speed = y[SPEED + 5] * self.referred_rpm;
-        let torque = self.driveline.lashes[FINAL_DRIVE].load_in(y[4], self.modes.lash[FINAL_DRIVE]);
+        let speed = y[SPEED + DIFFERENTIAL] * self.referred_rpm;
+        let lash = &self.driveline.elements.lashes[FINAL_DRIVE];
         let torque = match self.driveline.contact_model() {
-            ContactModel::Exact => torque,
-            ContactModel::Smoothed => self.driveline.lashes[FINAL_DRIVE].load_smoothed(y[4], self.driveline.params.smoothing_sigma),
+            ContactModel::Exact => lash.elastic_in(y[4], self.modes.lash[FINAL_DRIVE]),
+            ContactModel::Smoothed => lash.elastic_smoothed(y[4], self.driveline.params.smoothing_sigma),
         } * self.final_drive_radius;
         self.metrics.sample(t, speed, accel_differential, torque);
     }
 }
 
 impl HybridSystem<N_STATES> for Plant {
-    /// Inlined into the integrator's stages (with `rhs_and_events`): called,
-    /// each of a step's four evaluations made the step loop store and reload
-    /// its live vector registers, all of which a call may clobber. Inlined, the
-    /// tip-in runs 9 % faster, with bit-identical results.
+    /// Inlined into the integrator's stages (with `rhs_and_events`): as a call,
+    /// each of a step's four evaluations would make the step loop store and
+    /// reload its live vector registers, all of which a call may clobber.
     #[inline(always)]
     fn rhs(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) {
         self.driveline.derivatives(t, y, &self.modes, &self.inputs, dy);
@@ -80,30 +84,22 @@ impl HybridSystem<N_STATES> for Plant {
 
     fn on_event(&mut self, t: f64, y: &[f64; N_STATES], index: usize) {
         if let Some(l) = self.driveline.switch(t, y, &mut self.modes, &self.inputs, index) {
-            if l == FINAL_DRIVE {
-                self.final_drive_impact(t, self.modes.lash[l]);
-            } else {
-                self.impacts.count[l] += 1;
-            }
+            self.impact(l, t, self.modes.lash[l]);
         }
         self.last_contacts = self.driveline.contacts(y, &self.modes);
     }
 
     fn on_step_with_derivative(&mut self, t: f64, y: &[f64; N_STATES], dy: &[f64; N_STATES]) {
         if self.driveline.contact_model() == ContactModel::Smoothed {
-            let now = self.driveline.contacts(y, &self.modes);
-            for l in 0..4 {
-                if now[l] != Contact::Free && now[l] != self.last_contacts[l] {
-                    if l == FINAL_DRIVE {
-                        self.final_drive_impact(t, now[l]);
-                    } else {
-                        self.impacts.count[l] += 1;
-                    }
+            let (before, now) = (self.last_contacts, self.driveline.contacts(y, &self.modes));
+            for (l, (&was, &is)) in before.iter().zip(&now).enumerate() {
+                if is != Contact::Free && is != was {
+                    self.impact(l, t, is);
                 }
             }
             self.last_contacts = now;
         }
-        self.sample_metrics(t, y, dy[SPEED + 5]);
+        self.sample_metrics(t, y, dy[SPEED + DIFFERENTIAL]);
     }
 
     #[inline]
@@ -216,7 +212,7 @@ impl Simulation {
         let driveline = Driveline::new(params);
         let y0 = driveline.quasi_static_state(params.initial_engine_speed, t0, &inputs);
         let mut modes = driveline.modes_of(t0, &y0, &inputs);
-        if params.contact_model == ContactModel::Exact && driveline.clutch.has_hysteresis() {
+        if params.contact_model == ContactModel::Exact && driveline.clutch().has_hysteresis() {
             modes.friction = Friction::Stick;
             driveline.resolve_friction(t0, &y0, &mut modes, &inputs);
         }

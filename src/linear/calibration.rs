@@ -171,8 +171,8 @@ impl fmt::Display for Report {
         writeln!(f)?;
         for (i, label) in BODY_LABELS.iter().enumerate() {
             write!(f, "{label:<4}")?;
-            for r in 0..3 {
-                write!(f, "   {:>+9.3}  {:>+7.3}", self.shapes[r][i], TABLE1_SHAPES_7DOF[r][i])?;
+            for (shape, table) in self.shapes.iter().zip(&TABLE1_SHAPES_7DOF) {
+                write!(f, "   {:>+9.3}  {:>+7.3}", shape[i], table[i])?;
             }
             writeln!(f)?;
         }

@@ -7,25 +7,25 @@ use nalgebra::{SMatrix, SVector, SymmetricEigen};
 pub mod calibration;
 pub mod dof19;
 
+use crate::model::elements::Elements;
+use crate::model::layout::ELEMENTS;
 use crate::model::params::Params;
 
 pub type Matrix7 = SMatrix<f64, 7, 7>;
 pub type Vector7 = SVector<f64, 7>;
 
-/// Each elastic element as (stiffness, coordinate row `a` with `q = a·theta`).
+/// Each elastic element as (stiffness, coordinate row `a` with `q = a·theta`),
+/// in element order: the elements' own stiffness and arms, placed on the bodies
+/// the driveline's layout joins them to.
 pub fn element_rows(p: &Params) -> [(f64, [f64; 7]); 6] {
+    let elements = Elements::new(p);
+    let (stiffness, arms) = (elements.linear_stiffness(), elements.arms());
     let mut rows = [(0.0, [0.0; 7]); 6];
-    let mut set = |i: usize, k: f64, a: usize, ca: f64, b: usize, cb: f64| {
-        rows[i].0 = k;
-        rows[i].1[a] = ca;
-        rows[i].1[b] = -cb;
-    };
-    set(0, p.clutch_k21, 0, 1.0, 1, 1.0);
-    set(1, p.input_spline_stiffness, 1, 1.0, 2, 1.0);
-    set(2, p.gear3_stiffness, 2, p.gear3_radius_input, 3, p.gear3_radius_output);
-    set(3, p.output_shaft_stiffness, 3, 1.0, 4, 1.0);
-    set(4, p.final_drive_stiffness, 4, p.final_drive_radius_pinion, 5, p.final_drive_radius_wheel);
-    set(5, p.drive_shaft_stiffness, 5, 1.0, 6, 1.0);
+    for (e, joint) in ELEMENTS.iter().enumerate() {
+        rows[e].0 = stiffness[e];
+        rows[e].1[joint.driving] = arms[e].driving;
+        rows[e].1[joint.driven] = -arms[e].driven;
+    }
     rows
 }
 

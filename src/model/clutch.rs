@@ -1,12 +1,20 @@
-//! Asymmetric two-stage clutch damper with hysteresis (paper Figure 4, eq. 16–23).
+//! Asymmetric two-stage clutch damper with hysteresis (paper Figure 4, eq. 16–23),
+//! between the engine-flywheel and the clutch hub; its coordinate is the
+//! deflection `d = th_EF − th_C` [rad].
 //!
 //! Elastic torque `T_S(d)`: continuous, piecewise linear through the origin, slopes
 //! `k12` on `[phi12, 0]`, `k11` on `[0, phi11]`, `k21` beyond `phi11`, `k22` below
-//! `phi12`. Hysteresis: a friction torque of magnitude `H/2` opposing the relative
-//! speed, `H = H1` inside the 1st stage and `H2` outside. How the friction's sign is
-//! resolved (stick/slip or smoothed) is the driveline's business; this element
-//! supplies the laws.
+//! `phi12`. Hysteresis: a friction torque `T_H` opposing the relative speed
+//! `v = w_EF − w_C`, of magnitude `H/2` while slipping, `H = H1` inside the 1st
+//! stage and `H2` outside.
+//!
+//! Exact model: Karnopp's stick/slip. While slipping, `T_H = ±H/2`; at `v = 0`
+//! the damper sticks if the friction that keeps both bodies at the same
+//! acceleration is within `H/2`, and slips again when that demand leaves
+//! `[−H/2, H/2]`. Smoothed model: `T_H = ½ H(d) xi(v / v_eps)` (paper eq. 23).
+//! With element damping a viscous damper `c v` acts in parallel.
 
+use super::layout::Arms;
 use super::smoothing::{smooth_ramp, xi};
 
 /// Region of the elastic curve (between located switching points the law is linear).
@@ -29,6 +37,15 @@ impl Stage {
     }
 }
 
+/// Clutch friction state of the exact model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Friction {
+    /// Engine and hub turn together; friction carries whatever keeps them so.
+    Stick,
+    /// Slipping; the sign of the relative speed `w_EF − w_C`.
+    Slip(i8),
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClutchDamper {
     pub k11: f64,
@@ -42,9 +59,13 @@ pub struct ClutchDamper {
     /// Hysteresis (full loop width) in stage 1 and stage 2.
     pub h1: f64,
     pub h2: f64,
+    /// Viscous damper in parallel [N·m·s/rad]; zero without element damping.
+    pub damping: f64,
 }
 
 impl ClutchDamper {
+    pub const ARMS: Arms = Arms::COAXIAL;
+
     pub fn stage_of(&self, d: f64) -> Stage {
         if d >= self.phi11 {
             Stage::PositiveSecond
@@ -151,10 +172,113 @@ impl ClutchDamper {
         }
     }
 
-    /// Switching functions of the exact law: zero at `phi12`, 0 and `phi11`.
+    /// The viscous damper's torque at relative speed `v`.
     #[inline]
-    pub fn switching(&self, d: f64) -> [f64; 3] {
-        [d - self.phi12, d, d - self.phi11]
+    pub fn damper(&self, v: f64) -> f64 {
+        self.damping * v
+    }
+
+    /// Power the viscous damper dissipates [W].
+    pub fn damping_power(&self, v: f64) -> f64 {
+        self.damping * v * v
+    }
+
+    // --- stick/slip of the exact model ----------------------------------------
+
+    /// The friction's magnitude while slipping, `H/2` of the stage.
+    #[inline]
+    pub fn friction_capacity(&self, stage: Stage) -> f64 {
+        0.5 * self.hysteresis_in(stage)
+    }
+
+    /// Friction that keeps the two bodies at equal acceleration, given the other
+    /// torques on them and their inertias:
+    /// `T_H = (I_C tau_EF − I_EF tau_C) / (I_EF + I_C)`.
+    #[inline]
+    pub fn sticking_friction(tau_driving: f64, tau_driven: f64, inertia_driving: f64, inertia_driven: f64) -> f64 {
+        (inertia_driven * tau_driving - inertia_driving * tau_driven) / (inertia_driving + inertia_driven)
+    }
+
+    /// Friction torque on the hub in the exact model; `sticking` gives the
+    /// friction needed to stick (asked only when sticking).
+    #[inline(always)]
+    pub fn friction_in(&self, stage: Stage, friction: Friction, sticking: impl FnOnce() -> f64) -> f64 {
+        match friction {
+            Friction::Slip(s) => self.friction_capacity(stage) * f64::from(s),
+            Friction::Stick => sticking(),
+        }
+    }
+
+    /// Stage and friction state consistent with a deflection and relative
+    /// speed: at zero speed the damper sticks, to be confirmed by [`resolve`](Self::resolve).
+    pub fn modes_of(&self, d: f64, v: f64) -> (Stage, Friction) {
+        let friction = if self.has_hysteresis() && v == 0.0 {
+            Friction::Stick
+        } else {
+            Friction::Slip(if v >= 0.0 { 1 } else { -1 })
+        };
+        (self.stage_of(d), friction)
+    }
+
+    /// Karnopp's rule: sticking ends when the friction `demand` needed to stick
+    /// exceeds the capacity, slipping the way the demand pulls.
+    pub fn resolve(&self, stage: Stage, friction: Friction, demand: f64) -> Friction {
+        let capacity = self.friction_capacity(stage);
+        match friction {
+            Friction::Stick if demand > capacity => Friction::Slip(1),
+            Friction::Stick if demand < -capacity => Friction::Slip(-1),
+            other => other,
+        }
+    }
+
+    // --- switching functions of the exact model -------------------------------
+    // 0..3: stage boundaries at [phi12, 0, phi11]; 3..5: friction (slip:
+    // s·v; stick: capacity ∓ demand).
+
+    pub const EVENT_COUNT: usize = 5;
+
+    /// Switching functions at deflection `d` and relative speed `v`;
+    /// `stick_demand` gives the friction needed to stick (asked only when sticking).
+    #[inline(always)]
+    pub fn switching(&self, d: f64, v: f64, stage: Stage, friction: Friction, stick_demand: impl FnOnce() -> f64) -> [f64; 5] {
+        let [a, b, c] = [d - self.phi12, d, d - self.phi11];
+        if !self.has_hysteresis() {
+            return [a, b, c, 1.0, 1.0];
+        }
+        match friction {
+            Friction::Slip(s) => [a, b, c, f64::from(s) * v, 1.0],
+            Friction::Stick => {
+                let (demand, capacity) = (stick_demand(), self.friction_capacity(stage));
+                [a, b, c, capacity - demand, capacity + demand]
+            }
+        }
+    }
+
+    /// Signs the switching functions have in a stage (the friction ones are
+    /// positive in either friction state).
+    pub fn expected_signs(stage: Stage) -> [f64; 5] {
+        let [a, b, c] = match stage {
+            Stage::NegativeSecond => [-1.0, -1.0, -1.0],
+            Stage::NegativeFirst => [1.0, -1.0, -1.0],
+            Stage::PositiveFirst => [1.0, 1.0, -1.0],
+            Stage::PositiveSecond => [1.0, 1.0, 1.0],
+        };
+        [a, b, c, 1.0, 1.0]
+    }
+
+    /// Stage and friction state after switching function `event` crossed; a
+    /// slip reaching zero speed sticks, to be confirmed by [`resolve`](Self::resolve).
+    pub fn cross(stage: Stage, friction: Friction, event: usize) -> (Stage, Friction) {
+        let toggle = |a: Stage, b: Stage| if stage == a { b } else { a };
+        match event {
+            0 => (toggle(Stage::NegativeSecond, Stage::NegativeFirst), friction),
+            1 => (toggle(Stage::NegativeFirst, Stage::PositiveFirst), friction),
+            2 => (toggle(Stage::PositiveFirst, Stage::PositiveSecond), friction),
+            _ => match friction {
+                Friction::Slip(_) => (stage, Friction::Stick),
+                Friction::Stick => (stage, Friction::Slip(if event == 3 { 1 } else { -1 })),
+            },
+        }
     }
 }
 
@@ -172,6 +296,7 @@ mod tests {
             phi12: -4f64.to_radians(),
             h1: 0.5,
             h2: 6.0,
+            damping: 0.0,
         }
     }
 

@@ -1,21 +1,32 @@
-//! Lash (dead-zone) element: hub splines and gear pairs with backlash (paper eq. 24–28).
+//! Lash element: a contact with free play between two bodies, as in the hub
+//! splines and the gear pairs (paper eq. 24–28).
 //!
+//! Its coordinate is `x = R_in th_driving − R_out th_driven` ([`Arms`]): for a
+//! gear pair the mesh displacement along the line of action (m, the load a
+//! force), for a spline the relative angle (radii 1, rad, the load a torque).
 //! `b` is half the total free play. The exact law is
-//! `f(d, b) = d − b` for `d > b`, `0` for `|d| ≤ b`, `d + b` for `d < −b`;
-//! the load is `k f(d, b)`. The smoothed law replaces each `sign` by `xi` with the
-//! argument normalised by `b`, so `sigma` is dimensionless and the same for every
-//! element whatever its unit (rad or m).
+//! `f(x, b) = x − b` for `x > b`, `0` for `|x| ≤ b`, `x + b` for `x < −b`;
+//! the elastic load is `k f(x, b)`. The smoothed law replaces each `sign` by
+//! `xi` with the argument normalised by `b`, so `sigma` is dimensionless and
+//! the same for every element whatever its unit.
+//!
+//! Contact damper (element damping): `c x'` while in contact.
+//!
+//! Zero lash (`b = 0`): a rigid contact, a spring with its damper in parallel,
+//! always in contact; its switching functions stay at +1.
 
+use super::layout::Arms;
+use super::params::ContactModel;
 use super::smoothing::xi;
 
 /// Which flank is in contact.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Contact {
-    /// `d < −b`: driven (coast) flank.
+    /// `x < −b`: driven (coast) flank.
     Coast = -1,
-    /// `|d| ≤ b`: travelling through the clearance.
+    /// `|x| ≤ b`: travelling through the clearance.
     Free = 0,
-    /// `d > b`: driving flank.
+    /// `x > b`: driving flank.
     Drive = 1,
 }
 
@@ -39,10 +50,32 @@ pub struct Lash {
     pub stiffness: f64,
     /// Half the free play (rad or m), `>= 0`.
     pub half_play: f64,
+    /// Base radii of a gear pair, 1 for a spline.
+    pub arms: Arms,
+    /// Contact damper coefficient (N·m·s/rad or N·s/m); zero without element damping.
+    pub damping: f64,
 }
 
 impl Lash {
-    /// Contact state of a relative displacement (a point exactly on a flank is free).
+    /// A spline (or shaft) with lash between two coaxial bodies.
+    pub fn spline(stiffness: f64, half_play: f64) -> Lash {
+        Lash { stiffness, half_play, arms: Arms::COAXIAL, damping: 0.0 }
+    }
+
+    /// A gear pair with backlash: driving and driven wheels' base radii.
+    pub fn gear_pair(stiffness: f64, half_play: f64, radius_driving: f64, radius_driven: f64) -> Lash {
+        Lash { stiffness, half_play, arms: Arms { driving: radius_driving, driven: radius_driven }, damping: 0.0 }
+    }
+
+    /// No free play: the contact never opens.
+    #[inline]
+    pub fn is_rigid(&self) -> bool {
+        self.half_play == 0.0
+    }
+
+    // --- laws ---------------------------------------------------------------
+
+    /// Contact state of a displacement (a point exactly on a flank is free).
     pub fn contact_of(&self, d: f64) -> Contact {
         if d > self.half_play {
             Contact::Drive
@@ -53,10 +86,10 @@ impl Lash {
         }
     }
 
-    /// Exact load with the contact state given (held fixed between located
-    /// switching points, so the law stays linear inside an integration step).
+    /// Exact elastic load with the contact state given (held fixed between
+    /// located switching points, so the law stays linear inside a step).
     #[inline]
-    pub fn load_in(&self, d: f64, contact: Contact) -> f64 {
+    pub fn elastic_in(&self, d: f64, contact: Contact) -> f64 {
         match contact {
             Contact::Drive => self.stiffness * (d - self.half_play),
             Contact::Free => 0.0,
@@ -64,16 +97,15 @@ impl Lash {
         }
     }
 
-    /// Exact load, contact state taken from `d`.
-    #[inline]
-    pub fn load(&self, d: f64) -> f64 {
-        self.load_in(d, self.contact_of(d))
+    /// Exact elastic load, contact state taken from `d`.
+    pub fn elastic(&self, d: f64) -> f64 {
+        self.elastic_in(d, self.contact_of(d))
     }
 
-    /// The paper's smoothed load
-    /// `k ½[(d − b)(1 + xi(d − b)) + (d + b)(1 − xi(d + b))]`.
+    /// The paper's smoothed elastic load
+    /// `k ½[(x − b)(1 + xi(x − b)) + (x + b)(1 − xi(x + b))]`.
     #[inline]
-    pub fn load_smoothed(&self, d: f64, sigma: f64) -> f64 {
+    pub fn elastic_smoothed(&self, d: f64, sigma: f64) -> f64 {
         let b = self.half_play;
         if b == 0.0 {
             return self.stiffness * d;
@@ -82,7 +114,52 @@ impl Lash {
         0.5 * self.stiffness * ((d - b) * (1.0 + xi(d - b, s)) + (d + b) * (1.0 - xi(d + b, s)))
     }
 
-    /// Relative displacement at which the exact law carries `load`
+    /// Smoothed indicator of contact: 1 in contact, 0 in the clearance.
+    #[inline]
+    fn contact_weight_smoothed(&self, d: f64, sigma: f64) -> f64 {
+        let b = self.half_play;
+        if b == 0.0 {
+            return 1.0;
+        }
+        let s = sigma / b;
+        0.5 * (1.0 + xi(d - b, s)) + 0.5 * (1.0 - xi(d + b, s))
+    }
+
+    /// Elastic load under either contact model (`contact` is the exact model's
+    /// state, `sigma` the smoothed model's factor).
+    #[inline(always)]
+    pub fn elastic_load(&self, model: ContactModel, d: f64, contact: Contact, sigma: f64) -> f64 {
+        match model {
+            ContactModel::Exact => self.elastic_in(d, contact),
+            ContactModel::Smoothed => self.elastic_smoothed(d, sigma),
+        }
+    }
+
+    /// The contact damper's share of the load at rate `v`, given the elastic
+    /// load: `c v` in contact, weighted by the smoothed contact indicator in
+    /// the smoothed model.
+    #[inline(always)]
+    pub fn damper(&self, model: ContactModel, elastic: f64, d: f64, v: f64, contact: Contact, sigma: f64) -> f64 {
+        let _ = elastic;
+        match model {
+            ContactModel::Exact => self.damping * v * f64::from(contact != Contact::Free || self.is_rigid()),
+            ContactModel::Smoothed => self.damping * v * self.contact_weight_smoothed(d, sigma),
+        }
+    }
+
+    /// Interfacial load: the elastic load and the damper's share.
+    pub fn load(&self, model: ContactModel, d: f64, v: f64, contact: Contact, sigma: f64) -> f64 {
+        let elastic = self.elastic_load(model, d, contact, sigma);
+        elastic + self.damper(model, elastic, d, v, contact, sigma)
+    }
+
+    /// Power the contact damper dissipates [W].
+    pub fn damping_power(&self, model: ContactModel, d: f64, v: f64, contact: Contact, sigma: f64) -> f64 {
+        let elastic = self.elastic_load(model, d, contact, sigma);
+        self.damper(model, elastic, d, v, contact, sigma) * v
+    }
+
+    /// Displacement at which the exact law carries `load` at rest
     /// (on the loaded flank; zero load sits in the middle of the clearance).
     pub fn displacement_for(&self, load: f64) -> f64 {
         if load > 0.0 {
@@ -94,16 +171,66 @@ impl Lash {
         }
     }
 
-    /// Elastic energy stored in contact, `½ k (|d| − b)²` beyond the clearance.
+    /// Elastic energy stored in contact, `½ k (|x| − b)²` beyond the clearance.
     pub fn energy(&self, d: f64) -> f64 {
         let pen = (d.abs() - self.half_play).max(0.0);
         0.5 * self.stiffness * pen * pen
     }
 
-    /// Switching functions of the exact law: zero on each flank.
+    // --- modes of the exact model -------------------------------------------
+
+    /// Switching functions per lash: the upper flank `x − b`, the lower `x + b`.
+    pub const EVENT_COUNT: usize = 2;
+
+    /// Contact state consistent with a displacement; a rigid contact is on the
+    /// flank its load is on.
+    pub fn mode_of(&self, d: f64) -> Contact {
+        if self.is_rigid() {
+            if d >= 0.0 { Contact::Drive } else { Contact::Coast }
+        } else {
+            self.contact_of(d)
+        }
+    }
+
+    /// Switching functions: zero on each flank (inert for a rigid contact).
     #[inline]
     pub fn switching(&self, d: f64) -> [f64; 2] {
-        [d - self.half_play, d + self.half_play]
+        if self.is_rigid() { [1.0; 2] } else { [d - self.half_play, d + self.half_play] }
+    }
+
+    /// Signs the switching functions have in a contact state.
+    pub fn expected_signs(&self, contact: Contact) -> [f64; 2] {
+        if self.is_rigid() {
+            return [1.0; 2];
+        }
+        match contact {
+            Contact::Drive => [1.0, 1.0],
+            Contact::Free => [-1.0, 1.0],
+            Contact::Coast => [-1.0, -1.0],
+        }
+    }
+
+    /// Contact state after switching function `event` (0 upper flank, 1
+    /// lower) crossed in state `contact`, and whether the crossing closed the
+    /// contact (an impact).
+    pub fn cross(&self, contact: Contact, event: usize) -> (Contact, bool) {
+        let next = match (event == 0, contact) {
+            (true, Contact::Drive) => Contact::Free,
+            (true, _) => Contact::Drive,
+            (false, Contact::Coast) => Contact::Free,
+            (false, _) => Contact::Coast,
+        };
+        (next, contact == Contact::Free)
+    }
+
+    /// Contact state as reported: the exact model's state, or for the smoothed
+    /// model the side of the clearance `d` is on; a rigid contact is always in
+    /// contact.
+    pub fn reported_contact(&self, model: ContactModel, d: f64, contact: Contact) -> Contact {
+        match model {
+            ContactModel::Exact => if self.is_rigid() { Contact::Drive } else { contact },
+            ContactModel::Smoothed => self.contact_of(d),
+        }
     }
 }
 
@@ -111,22 +238,25 @@ impl Lash {
 mod tests {
     use super::*;
 
-    const LASH: Lash = Lash { stiffness: 1.0e4, half_play: 2.0e-3 };
+    const LASH: Lash = Lash { stiffness: 1.0e4, half_play: 2.0e-3, arms: Arms::COAXIAL, damping: 0.0 };
+    /// 1e4 N·m/rad with 20 N·m·s/rad: a contact's own time constant c/k = 2 ms.
+    const DAMPED: Lash = Lash { damping: 20.0, ..LASH };
+    const SIGMA: f64 = 1e5;
 
     #[test]
     fn exact_law_is_the_dead_zone() {
-        assert_eq!(LASH.load(0.0), 0.0);
-        assert_eq!(LASH.load(1.9e-3), 0.0);
-        assert_eq!(LASH.load(-2.0e-3), 0.0);
-        assert!((LASH.load(3.0e-3) - 10.0).abs() < 1e-12);
-        assert!((LASH.load(-3.0e-3) + 10.0).abs() < 1e-12);
+        assert_eq!(LASH.elastic(0.0), 0.0);
+        assert_eq!(LASH.elastic(1.9e-3), 0.0);
+        assert_eq!(LASH.elastic(-2.0e-3), 0.0);
+        assert!((LASH.elastic(3.0e-3) - 10.0).abs() < 1e-12);
+        assert!((LASH.elastic(-3.0e-3) + 10.0).abs() < 1e-12);
     }
 
     #[test]
     fn exact_law_is_continuous_at_the_flanks() {
         for b in [LASH.half_play, -LASH.half_play] {
             let eps = 1e-12;
-            assert!((LASH.load(b + eps) - LASH.load(b - eps)).abs() < 1e-7);
+            assert!((LASH.elastic(b + eps) - LASH.elastic(b - eps)).abs() < 1e-7);
         }
     }
 
@@ -137,7 +267,7 @@ mod tests {
         for sigma in [1e1, 1e2, 1e3, 1e4, 1e5] {
             let err = points
                 .iter()
-                .map(|&d| (LASH.load_smoothed(d, sigma) - LASH.load(d)).abs())
+                .map(|&d| (LASH.elastic_smoothed(d, sigma) - LASH.elastic(d)).abs())
                 .fold(0.0, f64::max);
             // The worst error sits at the flanks: k b (1/pi)·(1/sigma)·O(1); it must
             // shrink roughly tenfold with each decade of sigma.
@@ -148,26 +278,111 @@ mod tests {
     }
 
     #[test]
+    fn smoothed_damper_tends_to_the_exact_one() {
+        // Away from the flanks (0.1 b and more), the contact indicator is within
+        // 2/(pi sigma 0.1) = 6e-5 of 0 or 1 and the elastic laws within
+        // k b/(pi sigma 0.1) of each other, so the loads agree to 1e-3 of k b.
+        for i in -40..=40 {
+            let d = i as f64 * 1e-4;
+            if ((d.abs() - LASH.half_play) / LASH.half_play).abs() < 0.1 {
+                continue;
+            }
+            for v in [-1.0, -0.01, 0.0, 0.01, 1.0] {
+                let exact = DAMPED.load(ContactModel::Exact, d, v, DAMPED.contact_of(d), SIGMA);
+                let smoothed = DAMPED.load(ContactModel::Smoothed, d, v, Contact::Free, SIGMA);
+                assert!((exact - smoothed).abs() < 1e-3 * LASH.stiffness * LASH.half_play, "{d} {v}: {exact} vs {smoothed}");
+            }
+        }
+    }
+
+    #[test]
     fn energy_is_the_integral_of_the_load() {
         for d in [-5e-3, -2.5e-3, 0.0, 1e-3, 2.5e-3, 5e-3] {
             let h = 1e-7;
             let slope = (LASH.energy(d + h) - LASH.energy(d - h)) / (2.0 * h);
             // central difference of a piecewise quadratic: exact up to round-off
-            assert!((slope - LASH.load(d)).abs() < 1e-6, "{d}");
+            assert!((slope - LASH.elastic(d)).abs() < 1e-6, "{d}");
         }
-    }
-
-    #[test]
-    fn zero_lash_is_linear() {
-        let l = Lash { stiffness: 5.0, half_play: 0.0 };
-        assert_eq!(l.load(0.1), 0.5);
-        assert_eq!(l.load_smoothed(-0.1, 1e5), -0.5);
     }
 
     #[test]
     fn displacement_inverts_the_law() {
         for load in [-50.0, -1e-3, 1e-3, 50.0] {
-            assert!((LASH.load(LASH.displacement_for(load)) - load).abs() < 1e-9);
+            assert!((LASH.elastic(LASH.displacement_for(load)) - load).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn the_damper_power_is_what_it_takes_from_the_motion() {
+        for (d, v, c) in [(3e-3, 0.1, Contact::Drive), (3e-3, -1.0, Contact::Drive), (0.0, 1.0, Contact::Free)] {
+            let p = DAMPED.damping_power(ContactModel::Exact, d, v, c, SIGMA);
+            assert_eq!(p, (DAMPED.load(ContactModel::Exact, d, v, c, SIGMA) - DAMPED.elastic_in(d, c)) * v);
+            assert!(p >= 0.0);
+        }
+        assert_eq!(LASH.damping_power(ContactModel::Exact, 3e-3, 1.0, Contact::Drive, SIGMA), 0.0);
+    }
+
+    #[test]
+    fn zero_lash_is_a_rigid_spring_damper() {
+        let rigid = Lash { damping: 2.0, ..Lash::spline(5.0, 0.0) };
+        assert_eq!(rigid.elastic(0.1), 0.5);
+        assert_eq!(rigid.elastic_smoothed(-0.1, SIGMA), -0.5);
+        // its damper may pull
+        assert_eq!(rigid.load(ContactModel::Exact, 0.1, -1.0, rigid.mode_of(0.1), SIGMA), 0.5 - 2.0);
+        assert_eq!(rigid.load(ContactModel::Smoothed, 0.1, -1.0, Contact::Free, SIGMA), 0.5 - 2.0);
+        for d in [-0.1, -1e-9, 0.0, 1e-9, 0.1] {
+            assert_ne!(rigid.mode_of(d), Contact::Free);
+            assert_eq!(rigid.switching(d), [1.0, 1.0]);
+            assert_eq!(rigid.reported_contact(ContactModel::Exact, d, rigid.mode_of(d)), Contact::Drive);
+        }
+        for c in [Contact::Coast, Contact::Free, Contact::Drive] {
+            assert_eq!(rigid.expected_signs(c), [1.0, 1.0]);
+        }
+    }
+
+    #[test]
+    fn switching_functions_agree_with_the_mode_changes() {
+        // Inside each state the switching functions have the expected signs.
+        for d in [-3e-3, 0.0, 3e-3] {
+            let c = LASH.mode_of(d);
+            let (g, s) = (LASH.switching(d), LASH.expected_signs(c));
+            assert!(g[0] * s[0] > 0.0 && g[1] * s[1] > 0.0, "{d}");
+        }
+        // Through the clearance and back: each crossing leads to the state
+        // beyond the flank; closings are impacts, openings not.
+        let path = [
+            (Contact::Coast, 1, Contact::Free, false),
+            (Contact::Free, 0, Contact::Drive, true),
+            (Contact::Drive, 0, Contact::Free, false),
+            (Contact::Free, 1, Contact::Coast, true),
+        ];
+        for (from, event, to, impact) in path {
+            assert_eq!(LASH.cross(from, event), (to, impact));
+            // the crossed function now has its sign in the new state
+            let beyond = match (from, event) {
+                (Contact::Coast, _) => -LASH.half_play + 1e-6,
+                (Contact::Drive, _) => LASH.half_play - 1e-6,
+                (_, 0) => LASH.half_play + 1e-6,
+                _ => -LASH.half_play - 1e-6,
+            };
+            assert_eq!(LASH.mode_of(beyond), to);
+            assert!(LASH.switching(beyond)[event] * LASH.expected_signs(to)[event] > 0.0);
+        }
+        // Reported contacts: the exact model's state, the smoothed model's side.
+        assert_eq!(LASH.reported_contact(ContactModel::Exact, 0.0, Contact::Drive), Contact::Drive);
+        assert_eq!(LASH.reported_contact(ContactModel::Smoothed, 0.0, Contact::Drive), Contact::Free);
+    }
+
+    #[test]
+    fn a_gear_pair_moves_and_loads_its_bodies_through_its_radii() {
+        let g = Lash::gear_pair(3e8, 4e-5, 0.035, 0.0455);
+        // Rolling without slip (w_in R_in = w_out R_out) leaves the mesh undeformed.
+        assert_eq!(g.arms.rate(0.0455 * 100.0, 0.035 * 100.0), 0.0);
+        assert!((g.arms.rate(1.0, 0.0) - 0.035).abs() < 1e-18);
+        // The load's power on the two bodies, −R_in F w_in + R_out F w_out,
+        // is −F x': what the mesh stores.
+        let (f, w_in, w_out) = (1e3, 250.0, 190.0);
+        let on_bodies = -g.arms.driving * f * w_in + g.arms.driven * f * w_out;
+        assert!((on_bodies + f * g.arms.rate(w_in, w_out)).abs() < 1e-9);
     }
 }

@@ -4,9 +4,12 @@
 pub mod clutch;
 pub mod drag;
 pub mod driveline;
+pub mod elements;
 pub mod lash;
+pub mod layout;
 pub mod params;
 pub mod road_load;
+pub mod shaft;
 pub mod smoothing;
 
 pub use driveline::{Driveline, Inputs, Loads, Modes};

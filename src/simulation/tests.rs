@@ -90,7 +90,6 @@ fn settings() -> Vec<(&'static str, Params)> {
 }
 
 /// Fingerprints (motion, bookkeeping) of tip-in B and tip-out B per setting.
-/// The element-damper runs are not among those that must stay fixed.
 const RECORDED: &[(&str, [(u64, u64); 2])] = &[
     ("exact", [(0xfce660a2aa887441, 0x0ea5784a84cceb58), (0xc025bd28c3681208, 0x18eb08342d67ea79)]),
     ("smoothed", [(0x6be748078bb92bb1, 0x4de624c42c06989f), (0x81f42f4c40fc22d6, 0xb448c39c1664ff39)]),
@@ -98,6 +97,8 @@ const RECORDED: &[(&str, [(u64, u64); 2])] = &[
     ("exact zero lashes", [(0xf7a9a2d1e61b2fac, 0x328affc3c7a62d08), (0x9e1a9fdc7df2ca7b, 0xca8e886087d40e09)]),
     ("smoothed zero lashes", [(0xe85d127a9bb17a8a, 0x0296979c09949fb9), (0x984b09b84722de97, 0x4768f3bd546634f3)]),
     ("exact no hysteresis", [(0x6e691d681033861a, 0x6e8e4c6a170f2095), (0x09a5dd1b5f6bd610, 0xd1adb9edbbb57fcb)]),
+    ("exact element dampers", [(0x5c154514bb2506f5, 0x19fb34791e826cd2), (0x5107e57eeff330cd, 0xc41c753010f0bd77)]),
+    ("smoothed element dampers", [(0x547727387c8a2488, 0xf084915db2c7a0c4), (0xb28df5ffff82a2e8, 0x737660c2195e5c15)]),
 ];
 
 #[test]
