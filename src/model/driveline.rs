@@ -241,7 +241,7 @@ impl Driveline {
     fn lash_load_at<const DAMPED: bool>(&self, l: usize, y: &[f64; N_STATES], v: f64, modes: &Modes) -> f64 {
         let (e, lash, contact) = (LASH_ELEMENTS[l], &self.elements.lashes[l], modes.lash[l]);
         let elastic = lash.elastic_load(self.model, y[e], contact, self.sigma);
-        if DAMPED { elastic + lash.damper(self.model, elastic, y[e], v, contact, self.sigma) } else { elastic }
+        if DAMPED { elastic + lash.damper(self.model, elastic, y[e], v, self.sigma) } else { elastic }
     }
 
     /// Every element's load but the clutch friction, with the element dampers

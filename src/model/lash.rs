@@ -10,10 +10,14 @@
 //! `xi` with the argument normalised by `b`, so `sigma` is dimensionless and
 //! the same for every element whatever its unit.
 //!
-//! Contact damper (element damping): `c x'` while in contact.
+//! Contact damper (element damping): `c x'` while in contact, limited as in
+//! Modelica's `Rotational.Components.ElastoBacklash` to `|damper| <= |elastic|`.
+//! So a contact pushes and never pulls (opening fast, its load falls to zero,
+//! not below), and its load starts from zero at the closing instead of jumping.
 //!
-//! Zero lash (`b = 0`): a rigid contact, a spring with its damper in parallel,
-//! always in contact; its switching functions stay at +1.
+//! Zero lash (`b = 0`): a rigid contact, a spring with its damper in parallel
+//! (not limited: a permanent joint may pull), always in contact; its switching
+//! functions stay at +1.
 
 use super::layout::Arms;
 use super::params::ContactModel;
@@ -136,27 +140,33 @@ impl Lash {
     }
 
     /// The contact damper's share of the load at rate `v`, given the elastic
-    /// load: `c v` in contact, weighted by the smoothed contact indicator in
-    /// the smoothed model.
+    /// load: `c v` (weighted by the smoothed contact indicator in the smoothed
+    /// model), limited to the elastic load's magnitude. In the exact model's
+    /// clearance the elastic load is zero, and so is the damper.
     #[inline(always)]
-    pub fn damper(&self, model: ContactModel, elastic: f64, d: f64, v: f64, contact: Contact, sigma: f64) -> f64 {
-        let _ = elastic;
-        match model {
-            ContactModel::Exact => self.damping * v * f64::from(contact != Contact::Free || self.is_rigid()),
+    pub fn damper(&self, model: ContactModel, elastic: f64, d: f64, v: f64, sigma: f64) -> f64 {
+        let free = match model {
+            ContactModel::Exact => self.damping * v,
             ContactModel::Smoothed => self.damping * v * self.contact_weight_smoothed(d, sigma),
+        };
+        if self.is_rigid() {
+            free
+        } else {
+            let cap = elastic.abs();
+            free.max(-cap).min(cap)
         }
     }
 
     /// Interfacial load: the elastic load and the damper's share.
     pub fn load(&self, model: ContactModel, d: f64, v: f64, contact: Contact, sigma: f64) -> f64 {
         let elastic = self.elastic_load(model, d, contact, sigma);
-        elastic + self.damper(model, elastic, d, v, contact, sigma)
+        elastic + self.damper(model, elastic, d, v, sigma)
     }
 
     /// Power the contact damper dissipates [W].
     pub fn damping_power(&self, model: ContactModel, d: f64, v: f64, contact: Contact, sigma: f64) -> f64 {
         let elastic = self.elastic_load(model, d, contact, sigma);
-        self.damper(model, elastic, d, v, contact, sigma) * v
+        self.damper(model, elastic, d, v, sigma) * v
     }
 
     /// Displacement at which the exact law carries `load` at rest
@@ -313,6 +323,40 @@ mod tests {
     }
 
     #[test]
+    fn a_damped_contact_pushes_and_never_pulls() {
+        let exact = |d: f64, v: f64, c: Contact| DAMPED.load(ContactModel::Exact, d, v, c, SIGMA);
+        // Drive flank, 1 mrad into contact: elastic load e = 10 N·m.
+        let (d, drive) = (3e-3, Contact::Drive);
+        let e = DAMPED.elastic(d);
+        assert!((e - 10.0).abs() < 1e-9);
+        // Closing or opening slowly (c v = ±2 N·m): the damper acts in full.
+        assert_eq!(exact(d, 0.1, drive), e + 20.0 * 0.1);
+        assert_eq!(exact(d, -0.1, drive), e - 20.0 * 0.1);
+        // Opening fast (c v = -20 N·m): the load falls to zero and no lower.
+        assert_eq!(exact(d, -1.0, drive), 0.0);
+        // Closing fast: the damper adds no more than the elastic load.
+        assert_eq!(exact(d, 1.0, drive), 2.0 * e);
+        // The coast flank mirrors it.
+        assert_eq!(exact(-d, 1.0, Contact::Coast), 0.0);
+        assert_eq!(exact(-d, -1.0, Contact::Coast), -2.0 * e);
+        // In the clearance, no load whatever the speed.
+        assert_eq!(exact(0.0, 5.0, Contact::Free), 0.0);
+        // Over a contact that closes and opens again at every rate, in both
+        // contact models: the load never has the other sign from the elastic
+        // load, and the damper never exceeds it.
+        for i in -60..=60 {
+            let d = i as f64 * 1e-4;
+            for v in [-100.0, -1.0, -0.3, -1e-3, 0.0, 1e-3, 0.3, 1.0, 100.0] {
+                for model in [ContactModel::Exact, ContactModel::Smoothed] {
+                    let elastic = DAMPED.elastic_load(model, d, DAMPED.contact_of(d), SIGMA);
+                    let load = DAMPED.load(model, d, v, DAMPED.contact_of(d), SIGMA);
+                    assert!(load * elastic >= 0.0 && (load - elastic).abs() <= elastic.abs(), "{model:?} {d} {v}: {load} vs {elastic}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_damper_power_is_what_it_takes_from_the_motion() {
         for (d, v, c) in [(3e-3, 0.1, Contact::Drive), (3e-3, -1.0, Contact::Drive), (0.0, 1.0, Contact::Free)] {
             let p = DAMPED.damping_power(ContactModel::Exact, d, v, c, SIGMA);
@@ -327,7 +371,7 @@ mod tests {
         let rigid = Lash { damping: 2.0, ..Lash::spline(5.0, 0.0) };
         assert_eq!(rigid.elastic(0.1), 0.5);
         assert_eq!(rigid.elastic_smoothed(-0.1, SIGMA), -0.5);
-        // its damper may pull
+        // its damper is not limited: it may pull
         assert_eq!(rigid.load(ContactModel::Exact, 0.1, -1.0, rigid.mode_of(0.1), SIGMA), 0.5 - 2.0);
         assert_eq!(rigid.load(ContactModel::Smoothed, 0.1, -1.0, Contact::Free, SIGMA), 0.5 - 2.0);
         for d in [-0.1, -1e-9, 0.0, 1e-9, 0.1] {

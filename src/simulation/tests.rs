@@ -3,6 +3,7 @@
 //! that should not change its arithmetic can be shown not to.
 
 use super::*;
+use crate::model::layout::LASH_ELEMENTS;
 use crate::scenarios::{Event, Shape, TorqueEvent};
 
 /// The xtask scenarios' timing: the event at 0.1 s, 0.5 s after it, 1 ms
@@ -97,8 +98,8 @@ const RECORDED: &[(&str, [(u64, u64); 2])] = &[
     ("exact zero lashes", [(0xf7a9a2d1e61b2fac, 0x328affc3c7a62d08), (0x9e1a9fdc7df2ca7b, 0xca8e886087d40e09)]),
     ("smoothed zero lashes", [(0xe85d127a9bb17a8a, 0x0296979c09949fb9), (0x984b09b84722de97, 0x4768f3bd546634f3)]),
     ("exact no hysteresis", [(0x6e691d681033861a, 0x6e8e4c6a170f2095), (0x09a5dd1b5f6bd610, 0xd1adb9edbbb57fcb)]),
-    ("exact element dampers", [(0x5c154514bb2506f5, 0x19fb34791e826cd2), (0x5107e57eeff330cd, 0xc41c753010f0bd77)]),
-    ("smoothed element dampers", [(0x547727387c8a2488, 0xf084915db2c7a0c4), (0xb28df5ffff82a2e8, 0x737660c2195e5c15)]),
+    ("exact element dampers", [(0x635a640dbb227ae1, 0xe24efdc4f606b95e), (0x904316a5caafc2da, 0xd9e2bac573e17355)]),
+    ("smoothed element dampers", [(0x92fdf2cc3699de8f, 0xb825b4e80e449f71), (0x599d74d0c6a440e1, 0xa753d26fa01850e5)]),
 ];
 
 #[test]
@@ -114,4 +115,86 @@ fn the_paper_events_run_as_recorded() {
         }
     }
     assert!(wrong.is_empty(), "runs differ from the recorded ones: {wrong:?}");
+}
+
+/// Element dampers of 20 % of critical: large enough that the damper's share of
+/// a contact load stands well above the sampling errors the tests allow.
+fn element_dampers(contact_model: ContactModel) -> Params {
+    Params { damping_model: DampingModel::ElementContact, damping_ratio: 0.2, contact_model, ..Params::default() }
+}
+
+/// Under element dampers, over the paper's events in both contact models, no
+/// lash in contact ever carries a load against its flank.
+#[test]
+fn a_contact_pushes_and_never_pulls() {
+    let mut pulling = Vec::new();
+    for contact_model in [ContactModel::Exact, ContactModel::Smoothed] {
+        let p = element_dampers(contact_model);
+        for event in [Event::TipIn, Event::TipOut] {
+            let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
+            let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+            // 5 µs samples: a damper of 20 % of critical would pull over the last
+            // 2 zeta / pi = 13 % of a contact, 10 µs or more of a 0.1 ms pulse.
+            let dt: f64 = 5e-6;
+            let mut worst = [0.0_f64; 4];
+            let mut in_contact = [0u32; 4];
+            for k in 0..(0.25 / dt).round() as usize {
+                let t = k as f64 * dt;
+                let (u, du) = ev.torque(t);
+                sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+                sim.advance_to(t + dt).expect("integrates");
+                let o = sim.observe();
+                for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
+                    let flank = f64::from(o.contact[l].as_i32());
+                    if flank != 0.0 {
+                        in_contact[l] += 1;
+                        worst[l] = worst[l].min(flank * o.loads.element[e]);
+                    }
+                }
+            }
+            println!("{contact_model:?} {event:?}: most pulling load per lash {worst:?} (samples in contact {in_contact:?})");
+            assert!(in_contact.iter().all(|&n| n > 0), "every lash is in contact at some point");
+            if worst.iter().any(|&w| w < 0.0) {
+                pulling.push(format!("{contact_model:?} {event:?}: {worst:?}"));
+            }
+        }
+    }
+    assert!(pulling.is_empty(), "contacts pull (most pulling load per lash): {pulling:?}");
+}
+
+/// With element dampers whose limit engages, the stored energy still changes
+/// by the net work of the loads: the dissipated power is the limited damper's.
+#[test]
+fn energy_balance_with_limited_element_dampers() {
+    let p = Params { clutch_h1: 0.0, clutch_h2: 0.0, tolerance: 1e-9, ..element_dampers(ContactModel::Exact) };
+    let ev = TorqueEvent::new(Event::TipIn, Shape::Ramp, 0.05);
+    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    let e0 = sim.stored_energy();
+    let dt = 2e-6;
+    let (mut work, mut engine_work, mut dissipated) = (0.0, 0.0, 0.0);
+    let power = |sim: &Simulation| {
+        let o = sim.observe();
+        let damping = sim.plant.driveline.damping_power(sim.state(), &sim.plant.modes);
+        (sim.net_power(), o.loads.engine_torque * o.speed[0], damping)
+    };
+    let mut before = power(&sim);
+    for k in 0..(0.25 / dt) as usize {
+        let t = k as f64 * dt;
+        let (u, du) = ev.torque(t);
+        sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+        sim.advance_to(t + dt).expect("integrates");
+        let now = power(&sim);
+        work += 0.5 * (before.0 + now.0) * dt;
+        engine_work += 0.5 * (before.1 + now.1) * dt;
+        dissipated += 0.5 * (before.2 + now.2) * dt;
+        before = now;
+    }
+    assert!(sim.observe().impacts.count[crate::model::driveline::FINAL_DRIVE] > 0, "the run must cross the lashes");
+    let de = sim.stored_energy() - e0;
+    // Trapezoidal quadrature at 2 µs of a power with kinks at the switches, and
+    // the integrator at 1e-9, put the balance within 3e-9 of the engine's work
+    // here; 1e-6 leaves margin and still sees the 8e-6 by which counting the
+    // dampers' power without their limit would miss it.
+    assert!(dissipated > 1e-3 * engine_work.abs(), "dampers dissipate {dissipated} J of {engine_work} J");
+    assert!((de - work).abs() < 1e-6 * engine_work.abs(), "dE = {de} J, net work = {work} J, engine work = {engine_work} J");
 }
