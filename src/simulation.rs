@@ -42,13 +42,12 @@ impl Plant {
         }
     }
 
+    /// Samples the clunk metrics at a step end. The final-drive load is the
+    /// one the outputs report (`Loads::element`), so under element damping its
+    /// contact damper is in Q3 as it is in `torque.finalDrive`.
     fn sample_metrics(&mut self, t: f64, y: &[f64; N_STATES], accel_differential: f64) {
         let speed = y[SPEED + DIFFERENTIAL] * self.referred_rpm;
-        let lash = &self.driveline.elements.lashes[FINAL_DRIVE];
-        let torque = match self.driveline.contact_model() {
-            ContactModel::Exact => lash.elastic_in(y[4], self.modes.lash[FINAL_DRIVE]),
-            ContactModel::Smoothed => lash.elastic_smoothed(y[4], self.driveline.params.smoothing_sigma),
-        } * self.final_drive_radius;
+        let torque = self.driveline.lash_load(FINAL_DRIVE, y, &self.modes) * self.final_drive_radius;
         self.metrics.sample(t, speed, accel_differential, torque);
     }
 }

@@ -17,9 +17,11 @@
 //!   that speed from its value at the closing, over the pulse; the largest over
 //!   impacts.
 //! - **Q2** [rad/s²]: peak-to-peak differential acceleration over the window.
-//! - **Q3** [N·m]: the largest first maximum of `|R_DF F_D|` of a pulse. The
-//!   torque is zero at the closing, so this is the peak change of the
-//!   interfacial torque an impact causes.
+//! - **Q3** [N·m]: the largest first maximum of `|R_DF F_D|` of a pulse, `F_D`
+//!   the interfacial load the outputs report (`torque.finalDrive`), its
+//!   contact damper included under element damping. The torque is zero at the
+//!   closing, so this is the peak change of the interfacial torque an impact
+//!   causes.
 //! - **Q4**: from the flank sequence of the impacts: no impact → 0; all on one
 //!   flank → `S(1)` (one impact, code 1) or `S(m)` (several, 2); impacts on both
 //!   flanks → double-sided, counted as the flank reversals between consecutive

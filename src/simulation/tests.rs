@@ -3,6 +3,7 @@
 //! that should not change its arithmetic can be shown not to.
 
 use super::*;
+use crate::model::driveline::FINAL_DRIVE;
 use crate::model::layout::LASH_ELEMENTS;
 use crate::scenarios::{Event, Shape, TorqueEvent};
 
@@ -98,8 +99,8 @@ const RECORDED: &[(&str, [(u64, u64); 2])] = &[
     ("exact zero lashes", [(0xf7a9a2d1e61b2fac, 0x328affc3c7a62d08), (0x9e1a9fdc7df2ca7b, 0xca8e886087d40e09)]),
     ("smoothed zero lashes", [(0xe85d127a9bb17a8a, 0x0296979c09949fb9), (0x984b09b84722de97, 0x4768f3bd546634f3)]),
     ("exact no hysteresis", [(0x6e691d681033861a, 0x6e8e4c6a170f2095), (0x09a5dd1b5f6bd610, 0xd1adb9edbbb57fcb)]),
-    ("exact element dampers", [(0x635a640dbb227ae1, 0xe24efdc4f606b95e), (0x904316a5caafc2da, 0xd9e2bac573e17355)]),
-    ("smoothed element dampers", [(0x92fdf2cc3699de8f, 0xb825b4e80e449f71), (0x599d74d0c6a440e1, 0xa753d26fa01850e5)]),
+    ("exact element dampers", [(0x635a640dbb227ae1, 0x0308053da5f642df), (0x904316a5caafc2da, 0x6e80cd1e13ffb3b1)]),
+    ("smoothed element dampers", [(0x92fdf2cc3699de8f, 0x073e87aba636fad6), (0x599d74d0c6a440e1, 0x660173b1c4afa809)]),
 ];
 
 #[test]
@@ -189,7 +190,7 @@ fn energy_balance_with_limited_element_dampers() {
         dissipated += 0.5 * (before.2 + now.2) * dt;
         before = now;
     }
-    assert!(sim.observe().impacts.count[crate::model::driveline::FINAL_DRIVE] > 0, "the run must cross the lashes");
+    assert!(sim.observe().impacts.count[FINAL_DRIVE] > 0, "the run must cross the lashes");
     let de = sim.stored_energy() - e0;
     // Trapezoidal quadrature at 2 µs of a power with kinks at the switches, and
     // the integrator at 1e-9, put the balance within 3e-9 of the engine's work
@@ -197,4 +198,72 @@ fn energy_balance_with_limited_element_dampers() {
     // dampers' power without their limit would miss it.
     assert!(dissipated > 1e-3 * engine_work.abs(), "dampers dissipate {dissipated} J of {engine_work} J");
     assert!((de - work).abs() < 1e-6 * engine_work.abs(), "dE = {de} J, net work = {work} J, engine work = {engine_work} J");
+}
+
+/// Runs `event` in 1 ms steps up to the one in which the first final-drive
+/// impact happens, then from there in 1 µs steps, and returns, over
+/// the first impact pulse as the outputs show it, the largest
+/// `|torque.finalDrive|` sampled and `clunk.Q3` where the pulse ends.
+fn first_pulse(p: &Params, event: Event) -> (f64, f64) {
+    let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
+    let p = Params { clunk_window_start: ev.start, ..p.clone() };
+    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    let set = |sim: &mut Simulation, t: f64| {
+        let (u, du) = ev.torque(t);
+        sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+    };
+    let mut t = 0.0;
+    loop {
+        assert!(t < STOP, "no final-drive impact in {}", ev.name());
+        let before = sim.snapshot();
+        set(&mut sim, t);
+        sim.advance_to(t + STEP).expect("integrates");
+        if sim.plant.metrics.impacts() > 0 {
+            sim.rewind(&before);
+            break;
+        }
+        t += STEP;
+    }
+    let fine = 1e-6;
+    let (mut peak, mut last, mut falling) = (0.0_f64, 0.0_f64, false);
+    for k in 0..(5.0 * STEP / fine).round() as usize {
+        let tk = t + k as f64 * fine;
+        set(&mut sim, tk);
+        sim.advance_to(tk + fine).expect("integrates");
+        let o = sim.observe();
+        if o.metrics.impacts() == 0 {
+            continue;
+        }
+        let m = (o.loads.element[LASH_ELEMENTS[FINAL_DRIVE]] * p.final_drive_radius_wheel).abs();
+        if (falling && m > last) || (last > 0.0 && m == 0.0) {
+            return (peak, o.metrics.q3());
+        }
+        falling |= m < last;
+        peak = peak.max(m);
+        last = m;
+    }
+    panic!("the first pulse of {} lasts more than 4 ms", ev.name());
+}
+
+/// Q3 is measured on the final-drive torque the outputs report, whatever the
+/// damping and contact models.
+#[test]
+fn q3_is_the_peak_of_the_reported_final_drive_torque() {
+    let mut wrong = Vec::new();
+    for contact_model in [ContactModel::Exact, ContactModel::Smoothed] {
+        for p in [Params { contact_model, ..Params::default() }, element_dampers(contact_model)] {
+            for event in [Event::TipIn, Event::TipOut] {
+                let (sampled, q3) = first_pulse(&p, event);
+                println!("{contact_model:?} {:?} {event:?}: max |torque.finalDrive| {sampled:.3} N.m, Q3 {q3:.3} N.m", p.damping_model);
+                // Every communication point is a step end the metric samples, so Q3
+                // is at least the sampled maximum; above it by what 1 µs samples
+                // miss of the peak of a pulse of 100 µs or more (these last
+                // 120-170 µs): for a half sine 1 - cos(pi/2 · 1/100) = 1.2e-4.
+                if !(q3 >= sampled && q3 <= sampled * (1.0 + 1e-3)) {
+                    wrong.push(format!("{contact_model:?} {:?} {event:?}: Q3 {q3} vs sampled {sampled}", p.damping_model));
+                }
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "Q3 is not the peak of the reported torque: {wrong:?}");
 }
