@@ -237,8 +237,11 @@ impl Lash {
     /// model the side of the clearance `d` is on; a rigid contact is always in
     /// contact.
     pub fn reported_contact(&self, model: ContactModel, d: f64, contact: Contact) -> Contact {
+        if self.is_rigid() {
+            return Contact::Drive;
+        }
         match model {
-            ContactModel::Exact => if self.is_rigid() { Contact::Drive } else { contact },
+            ContactModel::Exact => contact,
             ContactModel::Smoothed => self.contact_of(d),
         }
     }
@@ -377,7 +380,9 @@ mod tests {
         for d in [-0.1, -1e-9, 0.0, 1e-9, 0.1] {
             assert_ne!(rigid.mode_of(d), Contact::Free);
             assert_eq!(rigid.switching(d), [1.0, 1.0]);
-            assert_eq!(rigid.reported_contact(ContactModel::Exact, d, rigid.mode_of(d)), Contact::Drive);
+            for model in [ContactModel::Exact, ContactModel::Smoothed] {
+                assert_eq!(rigid.reported_contact(model, d, rigid.mode_of(d)), Contact::Drive);
+            }
         }
         for c in [Contact::Coast, Contact::Free, Contact::Drive] {
             assert_eq!(rigid.expected_signs(c), [1.0, 1.0]);

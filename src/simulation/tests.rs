@@ -3,7 +3,7 @@
 //! that should not change its arithmetic can be shown not to.
 
 use super::*;
-use crate::model::driveline::FINAL_DRIVE;
+use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
 use crate::model::layout::LASH_ELEMENTS;
 use crate::scenarios::{Event, Shape, TorqueEvent};
 
@@ -97,7 +97,7 @@ const RECORDED: &[(&str, [(u64, u64); 2])] = &[
     ("smoothed", [(0x6be748078bb92bb1, 0x4de624c42c06989f), (0x81f42f4c40fc22d6, 0xb448c39c1664ff39)]),
     ("exact dopri5", [(0x083db3ea94da12ed, 0x3f9edead6b856405), (0xb2b2bd5ecf180ea5, 0x3d91dca8bdc00c31)]),
     ("exact zero lashes", [(0xf7a9a2d1e61b2fac, 0x328affc3c7a62d08), (0x9e1a9fdc7df2ca7b, 0xca8e886087d40e09)]),
-    ("smoothed zero lashes", [(0xe85d127a9bb17a8a, 0x0296979c09949fb9), (0x984b09b84722de97, 0x4768f3bd546634f3)]),
+    ("smoothed zero lashes", [(0xe85d127a9bb17a8a, 0x2ecef1c70a6f205b), (0x984b09b84722de97, 0xc735648ede6d7f93)]),
     ("exact no hysteresis", [(0x6e691d681033861a, 0x6e8e4c6a170f2095), (0x09a5dd1b5f6bd610, 0xd1adb9edbbb57fcb)]),
     ("exact element dampers", [(0x635a640dbb227ae1, 0x0308053da5f642df), (0x904316a5caafc2da, 0x6e80cd1e13ffb3b1)]),
     ("smoothed element dampers", [(0x92fdf2cc3699de8f, 0x073e87aba636fad6), (0x599d74d0c6a440e1, 0x660173b1c4afa809)]),
@@ -266,4 +266,25 @@ fn q3_is_the_peak_of_the_reported_final_drive_torque() {
         }
     }
     assert!(wrong.is_empty(), "Q3 is not the peak of the reported torque: {wrong:?}");
+}
+
+/// A lash without play is a permanent joint: in contact throughout, never an
+/// impact, in either contact model, while the lashes with play rattle.
+#[test]
+fn a_lash_without_play_never_impacts() {
+    for contact_model in [ContactModel::Exact, ContactModel::Smoothed] {
+        let p = Params { contact_model, gear3_backlash: 0.0, drive_shaft_lash: 0.0, ..Params::default() };
+        for event in [Event::TipIn, Event::TipOut] {
+            let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
+            let mut always_in_contact = true;
+            let sim = run(&p, &ev, |sim| {
+                let c = sim.observe().contact;
+                always_in_contact &= c[GEAR3] == Contact::Drive && c[DRIVE_SHAFT] == Contact::Drive;
+            });
+            let impacts = sim.plant.impacts.count;
+            assert!(always_in_contact, "{contact_model:?} {event:?}");
+            assert_eq!((impacts[GEAR3], impacts[DRIVE_SHAFT]), (0, 0), "{contact_model:?} {event:?}: {impacts:?}");
+            assert!(impacts[INPUT_SPLINE] > 0 && impacts[FINAL_DRIVE] > 0, "{contact_model:?} {event:?}: {impacts:?}");
+        }
+    }
 }
