@@ -370,4 +370,89 @@ mod tests {
         assert!((f - 0.25).abs() < 1e-3);
         assert!(c.friction_smoothed(0.01, -1.0, 1e5, 1e-3) < 0.0);
     }
+
+    #[test]
+    fn karnopp_sticks_within_the_capacity_and_slips_beyond_it() {
+        let c = paper_damper();
+        let (first, second) = (Stage::PositiveFirst, Stage::NegativeSecond);
+        assert_eq!((c.friction_capacity(first), c.friction_capacity(second)), (0.25, 3.0));
+        // Sticking holds while the demand is within ±H/2 of the stage...
+        for (stage, demand) in [(first, 0.2), (first, -0.25), (second, 2.9), (second, -3.0)] {
+            assert_eq!(c.resolve(stage, Friction::Stick, demand), Friction::Stick, "{stage:?} {demand}");
+        }
+        // ...and ends beyond it, slipping the way the demand pulls.
+        assert_eq!(c.resolve(first, Friction::Stick, 0.3), Friction::Slip(1));
+        assert_eq!(c.resolve(first, Friction::Stick, -0.3), Friction::Slip(-1));
+        assert_eq!(c.resolve(second, Friction::Stick, 3.1), Friction::Slip(1));
+        // Slipping is left by the speed crossing zero, not by the demand.
+        assert_eq!(c.resolve(first, Friction::Slip(-1), 10.0), Friction::Slip(-1));
+        // The friction torque: H/2 against the slip, or what sticking needs.
+        assert_eq!(c.friction_in(second, Friction::Slip(1), || unreachable!()), 3.0);
+        assert_eq!(c.friction_in(second, Friction::Slip(-1), || unreachable!()), -3.0);
+        assert_eq!(c.friction_in(second, Friction::Stick, || 1.25), 1.25);
+    }
+
+    #[test]
+    fn sticking_friction_keeps_both_bodies_at_one_acceleration() {
+        let (i_ef, i_c) = (0.19, 0.0057);
+        for (tau_ef, tau_c) in [(80.0, -79.0), (-20.0, 19.5), (3.0, 0.0)] {
+            let t = ClutchDamper::sticking_friction(tau_ef, tau_c, i_ef, i_c);
+            let (a_ef, a_c) = ((tau_ef - t) / i_ef, (tau_c + t) / i_c);
+            assert!((a_ef - a_c).abs() < 1e-12 * a_ef.abs().max(1.0), "{a_ef} vs {a_c}");
+        }
+    }
+
+    #[test]
+    fn a_state_sticks_at_zero_slip_speed_only_with_hysteresis() {
+        let c = paper_damper();
+        assert_eq!(c.modes_of(0.01, 0.0), (Stage::PositiveFirst, Friction::Stick));
+        assert_eq!(c.modes_of(0.2, 1e-9), (Stage::PositiveSecond, Friction::Slip(1)));
+        assert_eq!(c.modes_of(-0.01, -1e-9), (Stage::NegativeFirst, Friction::Slip(-1)));
+        let smooth = ClutchDamper { h1: 0.0, h2: 0.0, ..c };
+        assert_eq!(smooth.modes_of(-0.2, 0.0), (Stage::NegativeSecond, Friction::Slip(1)));
+        // Without hysteresis the friction switching functions stay inert.
+        assert_eq!(smooth.switching(0.01, -3.0, Stage::PositiveFirst, Friction::Slip(1), || unreachable!())[3..], [1.0, 1.0]);
+    }
+
+    #[test]
+    fn switching_functions_agree_with_the_mode_changes() {
+        let c = paper_damper();
+        // Inside each stage the stage functions have the expected signs; a
+        // crossing of a stage boundary leads to the stage beyond it.
+        let inside = [(2.0 * c.phi12, Stage::NegativeSecond), (0.5 * c.phi12, Stage::NegativeFirst), (0.5 * c.phi11, Stage::PositiveFirst), (2.0 * c.phi11, Stage::PositiveSecond)];
+        for (d, stage) in inside {
+            let g = c.switching(d, 1.0, stage, Friction::Slip(1), || unreachable!());
+            let s = ClutchDamper::expected_signs(stage);
+            assert!(g.iter().zip(s).all(|(g, s)| g * s > 0.0), "{stage:?}: {g:?} vs {s:?}");
+        }
+        for (k, pair) in inside.windows(2).enumerate() {
+            let ((_, below), (_, above)) = (pair[0], pair[1]);
+            assert_eq!(ClutchDamper::cross(below, Friction::Stick, k), (above, Friction::Stick));
+            assert_eq!(ClutchDamper::cross(above, Friction::Slip(1), k), (below, Friction::Slip(1)));
+        }
+        // Slipping ahead (s v > 0): the slip function is positive; it crosses
+        // zero as the speeds meet, and the damper sticks.
+        let slip = c.switching(0.01, 0.5, Stage::PositiveFirst, Friction::Slip(1), || unreachable!());
+        assert!(slip[3] > 0.0 && slip[4] > 0.0);
+        assert!(c.switching(0.01, -0.5, Stage::PositiveFirst, Friction::Slip(1), || unreachable!())[3] < 0.0);
+        assert_eq!(ClutchDamper::cross(Stage::PositiveFirst, Friction::Slip(1), 3), (Stage::PositiveFirst, Friction::Stick));
+        // Sticking: both functions positive within the capacity; a demand above
+        // it crosses the first (slip ahead), below its negative the second.
+        let stick = |demand: f64| c.switching(0.01, 0.0, Stage::PositiveFirst, Friction::Stick, || demand);
+        assert!(stick(0.1)[3] > 0.0 && stick(0.1)[4] > 0.0);
+        assert!(stick(0.3)[3] < 0.0 && stick(-0.3)[4] < 0.0);
+        for (event, slip, demand) in [(3, Friction::Slip(1), 0.3), (4, Friction::Slip(-1), -0.3)] {
+            assert_eq!(ClutchDamper::cross(Stage::PositiveFirst, Friction::Stick, event), (Stage::PositiveFirst, slip));
+            // Karnopp's rule reaches the same state from the demand.
+            assert_eq!(c.resolve(Stage::PositiveFirst, Friction::Stick, demand), slip);
+        }
+    }
+
+    #[test]
+    fn the_damper_in_parallel_dissipates_what_it_takes() {
+        let c = ClutchDamper { damping: 0.4, ..paper_damper() };
+        assert_eq!(c.damper(-2.0), -0.8);
+        assert_eq!(c.damping_power(-2.0), 0.4 * -2.0 * -2.0);
+        assert_eq!(paper_damper().damper(5.0), 0.0);
+    }
 }

@@ -527,3 +527,6 @@ impl Driveline {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;
