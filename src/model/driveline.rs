@@ -12,7 +12,7 @@ use super::clutch::{ClutchDamper, Stage};
 use super::drag::TransaxleDrag;
 use super::elements::Elements;
 use super::lash::Contact;
-use super::layout::{Arms, CLUTCH, DRAG_BODIES, ELEMENTS, ENGINE, LASH_ELEMENTS, N_ELEMENTS, OUTPUT_SHAFT, WHEELS};
+use super::layout::{Arms, CLUTCH, DRAG_BODIES, ELEMENTS, ENGINE, LASH_ELEMENTS, N_ELEMENTS, SHAFT_ELEMENTS, WHEELS};
 use super::params::{ContactModel, DampingModel, Params};
 use super::road_load::{Road, RoadLoad};
 use crate::linear;
@@ -144,26 +144,9 @@ impl Driveline {
             a3: p.drag_a3,
         };
         let oil = drag.temperature_factor(p.oil_temperature);
-        let ag = p.ratio_gear3();
-        let agd = ag * p.ratio_final_drive();
-        // Deflection of each element under 100 N·m engine torque, plus its lash:
-        // the size against which the relative tolerance is applied.
-        let t = 100.0;
-        let error_scale = [
-            t / p.clutch_k21 + p.clutch_phi11,
-            t / p.input_spline_stiffness + p.input_spline_lash,
-            t / p.gear3_radius_input / p.gear3_stiffness + p.gear3_backlash,
-            t * ag / p.output_shaft_stiffness,
-            t * ag / p.final_drive_radius_pinion / p.final_drive_stiffness + p.final_drive_backlash,
-            t * agd / p.drive_shaft_stiffness + p.drive_shaft_lash,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-        ];
+        // Deflections against their elements' scales, speeds absolutely.
+        let mut error_scale = [1.0; N_STATES];
+        error_scale[..SPEED].copy_from_slice(&Elements::deflection_scales(p));
         let arms = elements.arms();
         debug_assert!(ELEMENTS.iter().zip(&arms).all(|(j, a)| j.mesh || *a == Arms::COAXIAL), "coaxial elements have arms 1");
         Driveline {
@@ -232,8 +215,13 @@ impl Driveline {
     /// reports among the element loads, computed by the same function.
     #[inline(always)]
     pub fn lash_load(&self, l: usize, y: &[f64; N_STATES], modes: &Modes) -> f64 {
-        let v = self.deflection_rate(LASH_ELEMENTS[l], &y[SPEED..]);
-        if self.element_dampers { self.lash_load_at::<true>(l, y, v, modes) } else { self.lash_load_at::<false>(l, y, v, modes) }
+        if self.element_dampers {
+            let v = self.deflection_rate(LASH_ELEMENTS[l], &y[SPEED..]);
+            self.lash_load_at::<true>(l, y, v, modes)
+        } else {
+            // undamped, the law does not depend on the rate
+            self.lash_load_at::<false>(l, y, 0.0, modes)
+        }
     }
 
     /// Lash `l`'s load at deflection rate `v`, with its contact damper if `DAMPED`.
@@ -251,10 +239,14 @@ impl Driveline {
         let el = &self.elements;
         let mut element = [0.0; N_ELEMENTS];
         element[CLUTCH] = clutch_elastic;
-        element[OUTPUT_SHAFT] = el.output_shaft.elastic(y[OUTPUT_SHAFT]);
+        for (s, &e) in SHAFT_ELEMENTS.iter().enumerate() {
+            element[e] = el.shafts[s].elastic(y[e]);
+        }
         if DAMPED {
             element[CLUTCH] += el.clutch.damper(rates[CLUTCH]);
-            element[OUTPUT_SHAFT] += el.output_shaft.damper(rates[OUTPUT_SHAFT]);
+            for (s, &e) in SHAFT_ELEMENTS.iter().enumerate() {
+                element[e] += el.shafts[s].damper(rates[e]);
+            }
         }
         for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
             element[e] = self.lash_load_at::<DAMPED>(l, y, rates[e], modes);
@@ -395,8 +387,10 @@ impl Driveline {
         }
         let el = &self.elements;
         let rate = |e: usize| self.deflection_rate(e, w);
-        p += el.clutch.damping_power(rate(CLUTCH)) + el.output_shaft.damping_power(rate(OUTPUT_SHAFT));
-        // the lashes' dampers (zero coefficients unless element damping)
+        p += el.clutch.damping_power(rate(CLUTCH));
+        for (s, &e) in SHAFT_ELEMENTS.iter().enumerate() {
+            p += el.shafts[s].damping_power(rate(e));
+        }
         for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
             p += el.lashes[l].damping_power(self.model, y[e], rate(e), modes.lash[l], self.sigma);
         }

@@ -4,7 +4,7 @@
 
 use super::clutch::ClutchDamper;
 use super::lash::Lash;
-use super::layout::{Arms, CLUTCH, LASH_ELEMENTS, N_ELEMENTS, N_LASHES, OUTPUT_SHAFT};
+use super::layout::{Arms, CLUTCH, LASH_ELEMENTS, N_ELEMENTS, N_LASHES, N_SHAFTS, SHAFT_ELEMENTS};
 use super::params::Params;
 use super::shaft::Shaft;
 
@@ -13,7 +13,8 @@ pub struct Elements {
     pub clutch: ClutchDamper,
     /// Input spline, 3rd gear, final drive, drive shaft (see `layout::LASH_NAMES`).
     pub lashes: [Lash; N_LASHES],
-    pub output_shaft: Shaft,
+    /// The output shaft (see `layout::SHAFT_ELEMENTS`).
+    pub shafts: [Shaft; N_SHAFTS],
 }
 
 impl Elements {
@@ -42,37 +43,56 @@ impl Elements {
                 ),
                 Lash::spline(p.drive_shaft_stiffness, p.drive_shaft_lash),
             ],
-            output_shaft: Shaft::new(p.output_shaft_stiffness),
+            shafts: [Shaft::new(p.output_shaft_stiffness)],
         }
+    }
+
+    /// Size of each element's deflection under 100 N·m of engine torque, plus
+    /// its lash or first clutch stage: what the relative tolerance applies to.
+    pub fn deflection_scales(p: &Params) -> [f64; N_ELEMENTS] {
+        let ag = p.ratio_gear3();
+        let agd = ag * p.ratio_final_drive();
+        let t = 100.0;
+        [
+            t / p.clutch_k21 + p.clutch_phi11,
+            t / p.input_spline_stiffness + p.input_spline_lash,
+            t / p.gear3_radius_input / p.gear3_stiffness + p.gear3_backlash,
+            t * ag / p.output_shaft_stiffness,
+            t * ag / p.final_drive_radius_pinion / p.final_drive_stiffness + p.final_drive_backlash,
+            t * agd / p.drive_shaft_stiffness + p.drive_shaft_lash,
+        ]
+    }
+
+    /// A value per element, in element order: `clutch` for the clutch, and
+    /// what `shaft` and `lash` give for each shaft and lash.
+    fn table<T: Copy>(&self, clutch: T, shaft: impl Fn(&Shaft) -> T, lash: impl Fn(&Lash) -> T) -> [T; N_ELEMENTS] {
+        let mut out = [clutch; N_ELEMENTS];
+        for (s, &e) in SHAFT_ELEMENTS.iter().enumerate() {
+            out[e] = shaft(&self.shafts[s]);
+        }
+        for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
+            out[e] = lash(&self.lashes[l]);
+        }
+        out
     }
 
     /// Each element's kinematics.
     pub fn arms(&self) -> [Arms; N_ELEMENTS] {
-        let mut arms = [Arms::COAXIAL; N_ELEMENTS];
-        arms[CLUTCH] = ClutchDamper::ARMS;
-        arms[OUTPUT_SHAFT] = Shaft::ARMS;
-        for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
-            arms[e] = self.lashes[l].arms;
-        }
-        arms
+        self.table(ClutchDamper::ARMS, |_| Shaft::ARMS, |l| l.arms)
     }
 
     /// Each element's stiffness in the linearised model: contacts closed, the
     /// clutch in its positive 2nd stage.
     pub fn linear_stiffness(&self) -> [f64; N_ELEMENTS] {
-        let mut k = [0.0; N_ELEMENTS];
-        k[CLUTCH] = self.clutch.k21;
-        k[OUTPUT_SHAFT] = self.output_shaft.stiffness;
-        for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
-            k[e] = self.lashes[l].stiffness;
-        }
-        k
+        self.table(self.clutch.k21, |s| s.stiffness, |l| l.stiffness)
     }
 
     /// Sets each element's damper coefficient.
     pub fn set_damping(&mut self, c: [f64; N_ELEMENTS]) {
         self.clutch.damping = c[CLUTCH];
-        self.output_shaft.damping = c[OUTPUT_SHAFT];
+        for (s, &e) in SHAFT_ELEMENTS.iter().enumerate() {
+            self.shafts[s].damping = c[e];
+        }
         for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
             self.lashes[l].damping = c[e];
         }
@@ -80,22 +100,22 @@ impl Elements {
 
     /// Element `e`'s elastic law in the smoothed model.
     pub fn elastic_smoothed(&self, e: usize, d: f64, sigma: f64) -> f64 {
-        match e {
-            CLUTCH => self.clutch.elastic_smoothed(d, sigma),
-            OUTPUT_SHAFT => self.output_shaft.elastic(d),
-            _ => {
-                let l = LASH_ELEMENTS.iter().position(|&x| x == e).expect("an element of the layout");
-                self.lashes[l].elastic_smoothed(d, sigma)
-            }
+        if let Some(s) = SHAFT_ELEMENTS.iter().position(|&x| x == e) {
+            self.shafts[s].elastic(d)
+        } else if let Some(l) = LASH_ELEMENTS.iter().position(|&x| x == e) {
+            self.lashes[l].elastic_smoothed(d, sigma)
+        } else {
+            self.clutch.elastic_smoothed(d, sigma)
         }
     }
 
     /// Deflection of each element carrying `loads` at rest under the exact laws
     /// (lashes closed on the loaded flank).
     pub fn displacements_for(&self, loads: &[f64; N_ELEMENTS]) -> [f64; N_ELEMENTS] {
-        let mut d = [0.0; N_ELEMENTS];
-        d[CLUTCH] = self.clutch.deflection_for(loads[CLUTCH]);
-        d[OUTPUT_SHAFT] = self.output_shaft.displacement_for(loads[OUTPUT_SHAFT]);
+        let mut d = [self.clutch.deflection_for(loads[CLUTCH]); N_ELEMENTS];
+        for (s, &e) in SHAFT_ELEMENTS.iter().enumerate() {
+            d[e] = self.shafts[s].displacement_for(loads[e]);
+        }
         for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
             d[e] = self.lashes[l].displacement_for(loads[e]);
         }
@@ -105,7 +125,7 @@ impl Elements {
     /// Elastic energy of the exact laws at deflections `d` [J].
     pub fn elastic_energy(&self, d: &[f64]) -> f64 {
         self.clutch.elastic_energy(d[CLUTCH])
-            + self.output_shaft.energy(d[OUTPUT_SHAFT])
+            + SHAFT_ELEMENTS.iter().enumerate().map(|(s, &e)| self.shafts[s].energy(d[e])).sum::<f64>()
             + LASH_ELEMENTS.iter().enumerate().map(|(l, &e)| self.lashes[l].energy(d[e])).sum::<f64>()
     }
 }
@@ -122,8 +142,8 @@ mod tests {
         let arms = el.arms();
         assert_eq!(arms[2], Arms { driving: p.gear3_radius_input, driven: p.gear3_radius_output });
         assert_eq!(arms[4], Arms { driving: p.final_drive_radius_pinion, driven: p.final_drive_radius_wheel });
-        for e in [0, 1, 3, 5] {
-            assert_eq!(arms[e], Arms::COAXIAL);
+        for (e, joint) in ELEMENTS.iter().enumerate() {
+            assert_eq!(joint.mesh, arms[e] != Arms::COAXIAL, "element {e}");
         }
         assert_eq!(el.linear_stiffness(), [
             p.clutch_k21,
@@ -145,7 +165,7 @@ mod tests {
         let mut el = Elements::new(&Params::default());
         el.set_damping([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
         assert_eq!(el.clutch.damping, 1.0);
-        assert_eq!(el.output_shaft.damping, 4.0);
+        assert_eq!(el.shafts.map(|s| s.damping), [4.0]);
         assert_eq!(el.lashes.map(|l| l.damping), [2.0, 3.0, 5.0, 6.0]);
         let loads = [30.0, 29.0, 800.0, 35.0, -1100.0, -130.0];
         let d = el.displacements_for(&loads);
@@ -154,5 +174,16 @@ mod tests {
             let back = el.elastic_smoothed(e, d, 1e9);
             assert!((back - load).abs() < 1e-6 * load.abs(), "element {e}: {back} vs {load}");
         }
+    }
+
+    #[test]
+    fn the_energy_is_the_elements_own() {
+        let el = Elements::new(&Params::default());
+        let d = [0.1, 3e-3, 5e-5, 1e-3, -7e-5, -0.01];
+        let own = el.clutch.elastic_energy(d[0])
+            + el.shafts[0].energy(d[3])
+            + [1, 2, 4, 5].iter().enumerate().map(|(l, &e)| el.lashes[l].energy(d[e])).sum::<f64>();
+        assert_eq!(el.elastic_energy(&d), own);
+        assert!(own > 0.0);
     }
 }

@@ -29,7 +29,8 @@ pub struct Joint {
     pub mesh: bool,
 }
 
-/// Elements, in order along the chain: deflection `e` is state `e`.
+/// Elements, in order along the chain from the engine to the wheels:
+/// deflection `e` is state `e`.
 pub const N_ELEMENTS: usize = 6;
 pub const ELEMENTS: [Joint; N_ELEMENTS] = [
     // clutch damper, d_C = th_EF - th_C
@@ -48,6 +49,10 @@ pub const ELEMENTS: [Joint; N_ELEMENTS] = [
 pub const CLUTCH: usize = 0;
 pub const OUTPUT_SHAFT: usize = 3;
 
+/// Shafts without lash, and the element each one is.
+pub const N_SHAFTS: usize = 1;
+pub const SHAFT_ELEMENTS: [usize; N_SHAFTS] = [OUTPUT_SHAFT];
+
 /// Lash elements, in order along the chain, and the element each one is.
 pub const N_LASHES: usize = 4;
 pub const LASH_NAMES: [&str; N_LASHES] = ["inputSpline", "gear3", "finalDrive", "driveShaft"];
@@ -65,24 +70,32 @@ pub const N_STATES: usize = N_ELEMENTS + N_BODIES;
 pub const SPEED: usize = N_ELEMENTS;
 
 const _: () = {
-    // A chain: each element joins two different bodies, and every body but the
-    // engine is driven by exactly one element.
-    let mut driven = [0; N_BODIES];
-    let mut e = 0;
+    // A chain from the engine to the wheels (the quasi-static start walks it):
+    // each element starts at the body where the one before it ends.
+    assert!(ELEMENTS[0].driving == ENGINE && ELEMENTS[N_ELEMENTS - 1].driven == WHEELS);
+    assert!(N_BODIES == N_ELEMENTS + 1);
+    let mut e = 1;
     while e < N_ELEMENTS {
-        assert!(ELEMENTS[e].driving != ELEMENTS[e].driven);
-        driven[ELEMENTS[e].driven] += 1;
+        assert!(ELEMENTS[e].driving == ELEMENTS[e - 1].driven && ELEMENTS[e].driving != ELEMENTS[e].driven);
         e += 1;
     }
-    let mut b = 0;
-    while b < N_BODIES {
-        assert!(driven[b] == if b == ENGINE { 0 } else { 1 });
-        b += 1;
+    // Each element is of one kind: the clutch, a shaft or a lash.
+    let mut kinds = [0; N_ELEMENTS];
+    kinds[CLUTCH] += 1;
+    let mut i = 0;
+    while i < N_SHAFTS {
+        kinds[SHAFT_ELEMENTS[i]] += 1;
+        i += 1;
     }
-    let mut l = 0;
-    while l < N_LASHES {
-        assert!(LASH_ELEMENTS[l] != CLUTCH && LASH_ELEMENTS[l] != OUTPUT_SHAFT);
-        l += 1;
+    i = 0;
+    while i < N_LASHES {
+        kinds[LASH_ELEMENTS[i]] += 1;
+        i += 1;
+    }
+    e = 0;
+    while e < N_ELEMENTS {
+        assert!(kinds[e] == 1);
+        e += 1;
     }
 };
 
