@@ -6,7 +6,7 @@ use crate::model::driveline::{Friction, N_STATES, SPEED};
 use crate::model::lash::Contact;
 use crate::metrics::ClunkMetrics;
 use crate::model::driveline::FINAL_DRIVE;
-use crate::model::layout::DIFFERENTIAL;
+use crate::model::layout::{CLUTCH, DIFFERENTIAL, N_BODIES, N_LASHES, OUTPUT_SHAFT};
 use crate::model::params::DampingModel;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
 use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, Method, SolverError, Stats};
@@ -14,7 +14,7 @@ use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, Method, SolverError, S
 /// Impacts seen on each lash: a closing of the contact on either flank.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ImpactCounts {
-    pub count: [u32; 4],
+    pub count: [u32; N_LASHES],
 }
 
 /// The model with its discrete state, as the integrator sees it.
@@ -26,7 +26,7 @@ pub struct Plant {
     pub impacts: ImpactCounts,
     pub metrics: ClunkMetrics,
     /// Contact states after the last accepted step (smoothed model bookkeeping).
-    last_contacts: [Contact; 4],
+    last_contacts: [Contact; N_LASHES],
     /// Engine-referred differential speed per rad/s, in rpm.
     referred_rpm: f64,
     final_drive_radius: f64,
@@ -142,11 +142,11 @@ pub struct Simulation {
 pub struct Observation {
     pub time: f64,
     /// Body speeds EF, C, IS, OSa, OSb, DF, WV [rad/s].
-    pub speed: [f64; 7],
+    pub speed: [f64; N_BODIES],
     pub loads: Loads,
     /// Relative displacement across each lash (IS, G, D, DS) and its contact.
-    pub lash_displacement: [f64; 4],
-    pub contact: [Contact; 4],
+    pub lash_displacement: [f64; N_LASHES],
+    pub contact: [Contact; N_LASHES],
     pub clutch_deflection: f64,
     pub output_shaft_deflection: f64,
     pub clutch_sticking: bool,
@@ -169,7 +169,7 @@ pub struct SimulationState {
     pub inputs: Inputs,
     pub impacts: ImpactCounts,
     pub metrics: ClunkMetrics,
-    pub last_contacts: [Contact; 4],
+    pub last_contacts: [Contact; N_LASHES],
 }
 
 impl SimulationState {
@@ -189,7 +189,7 @@ impl Plant {
         inputs: Inputs,
         impacts: ImpactCounts,
         metrics: ClunkMetrics,
-        last_contacts: [Contact; 4],
+        last_contacts: [Contact; N_LASHES],
     ) -> Plant {
         let referred_rpm = params.ratio_gear3() * params.ratio_final_drive() * 30.0 / std::f64::consts::PI;
         Plant {
@@ -210,11 +210,7 @@ impl Simulation {
     pub fn new(params: &Params, t0: f64, inputs: Inputs) -> Self {
         let driveline = Driveline::new(params);
         let y0 = driveline.quasi_static_state(params.initial_engine_speed, t0, &inputs);
-        let mut modes = driveline.modes_of(t0, &y0, &inputs);
-        if params.contact_model == ContactModel::Exact && driveline.clutch().has_hysteresis() {
-            modes.friction = Friction::Stick;
-            driveline.resolve_friction(t0, &y0, &mut modes, &inputs);
-        }
+        let modes = driveline.initial_modes(t0, &y0, &inputs);
         let last_contacts = driveline.contacts(&y0, &modes);
         let metrics = ClunkMetrics::new(params.clunk_window_start, params.clunk_impact_window);
         let plant = Plant::assemble(driveline, params, modes, inputs, ImpactCounts::default(), metrics, last_contacts);
@@ -269,8 +265,8 @@ impl Simulation {
             loads,
             lash_displacement: std::array::from_fn(|l| d.lash_displacement(y, l)),
             contact: d.contacts(y, &self.plant.modes),
-            clutch_deflection: y[0],
-            output_shaft_deflection: y[3],
+            clutch_deflection: y[CLUTCH],
+            output_shaft_deflection: y[OUTPUT_SHAFT],
             clutch_sticking: self.plant.modes.friction == Friction::Stick,
             impacts: self.plant.impacts,
             metrics: self.plant.metrics,

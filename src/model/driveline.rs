@@ -353,6 +353,18 @@ impl Driveline {
         modes
     }
 
+    /// Modes of a quasi-static start: those of the state, with the clutch
+    /// sticking (the start is a rigid motion) unless the demand exceeds its
+    /// capacity.
+    pub fn initial_modes(&self, t0: f64, y0: &[f64; N_STATES], inputs: &Inputs) -> Modes {
+        let mut modes = self.modes_of(t0, y0, inputs);
+        if self.model == ContactModel::Exact && self.elements.clutch.has_hysteresis() {
+            modes.friction = Friction::Stick;
+            self.resolve_friction(t0, y0, &mut modes, inputs);
+        }
+        modes
+    }
+
     /// Leaves stick if the friction demand exceeds the capacity.
     pub fn resolve_friction(&self, t: f64, y: &[f64; N_STATES], modes: &mut Modes, inputs: &Inputs) {
         if modes.friction == Friction::Stick {
