@@ -8,19 +8,20 @@ pub mod calibration;
 pub mod dof19;
 
 use crate::model::elements::Elements;
-use crate::model::layout::ELEMENTS;
+use crate::model::layout::{ELEMENTS, N_BODIES, N_ELEMENTS};
 use crate::model::params::Params;
 
-pub type Matrix7 = SMatrix<f64, 7, 7>;
-pub type Vector7 = SVector<f64, 7>;
+/// Matrices and vectors over the bodies (seven in the paper's model).
+pub type Matrix7 = SMatrix<f64, N_BODIES, N_BODIES>;
+pub type Vector7 = SVector<f64, N_BODIES>;
 
 /// Each elastic element as (stiffness, coordinate row `a` with `q = a·theta`),
 /// in element order: the elements' own stiffness and arms, placed on the bodies
 /// the driveline's layout joins them to.
-pub fn element_rows(p: &Params) -> [(f64, [f64; 7]); 6] {
+pub fn element_rows(p: &Params) -> [(f64, [f64; N_BODIES]); N_ELEMENTS] {
     let elements = Elements::new(p);
     let (stiffness, arms) = (elements.linear_stiffness(), elements.arms());
-    let mut rows = [(0.0, [0.0; 7]); 6];
+    let mut rows = [(0.0, [0.0; N_BODIES]); N_ELEMENTS];
     for (e, joint) in ELEMENTS.iter().enumerate() {
         rows[e].0 = stiffness[e];
         rows[e].1[joint.driving] = arms[e].driving;
@@ -46,7 +47,7 @@ pub fn stiffness_matrix(p: &Params) -> Matrix7 {
 #[derive(Clone, Debug)]
 pub struct Modes {
     /// Angular natural frequencies [rad/s] (mode 0 ≈ 0).
-    pub omega: [f64; 7],
+    pub omega: [f64; N_BODIES],
     /// Mass-normalised mode shapes in body coordinates, one column per mode.
     pub shapes: Matrix7,
 }
@@ -57,13 +58,13 @@ pub fn modes(p: &Params) -> Modes {
     let k = stiffness_matrix(p);
     let a = Matrix7::from_fn(|i, j| inv_sqrt_m[i] * k[(i, j)] * inv_sqrt_m[j]);
     let eig = SymmetricEigen::new(a);
-    let mut order: Vec<usize> = (0..7).collect();
+    let mut order: Vec<usize> = (0..N_BODIES).collect();
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-    let mut omega = [0.0; 7];
+    let mut omega = [0.0; N_BODIES];
     let mut shapes = Matrix7::zeros();
     for (col, &i) in order.iter().enumerate() {
         omega[col] = eig.eigenvalues[i].max(0.0).sqrt();
-        for r in 0..7 {
+        for r in 0..N_BODIES {
             shapes[(r, col)] = inv_sqrt_m[r] * eig.eigenvectors[(r, i)];
         }
     }
@@ -72,15 +73,15 @@ pub fn modes(p: &Params) -> Modes {
 
 impl Modes {
     /// Natural frequencies of the six elastic modes [Hz], ascending.
-    pub fn elastic_frequencies_hz(&self) -> [f64; 6] {
+    pub fn elastic_frequencies_hz(&self) -> [f64; N_BODIES - 1] {
         std::array::from_fn(|i| self.omega[i + 1] / (2.0 * std::f64::consts::PI))
     }
 
     /// Mode `r` in engine-referred coordinates (OS × alpha_G, DF and WV ×
     /// alpha_G alpha_D), scaled so its largest entry is +1 (paper Table 1).
-    pub fn engine_referred_shape(&self, p: &Params, r: usize) -> [f64; 7] {
+    pub fn engine_referred_shape(&self, p: &Params, r: usize) -> [f64; N_BODIES] {
         let ratios = p.rigid_speed_ratios();
-        let v: [f64; 7] = std::array::from_fn(|i| self.shapes[(i, r)] / ratios[i]);
+        let v: [f64; N_BODIES] = std::array::from_fn(|i| self.shapes[(i, r)] / ratios[i]);
         let peak = v.iter().copied().fold(0.0, |a: f64, x| if x.abs() > a.abs() { x } else { a });
         v.map(|x| x / peak)
     }
@@ -92,7 +93,7 @@ pub fn modal_damping(p: &Params, zeta: f64) -> Matrix7 {
     let md = modes(p);
     let m = mass_matrix(p);
     let mut c = Matrix7::zeros();
-    for r in 1..7 {
+    for r in 1..N_BODIES {
         let mphi = m * md.shapes.column(r);
         c += 2.0 * zeta * md.omega[r] * mphi * mphi.transpose();
     }

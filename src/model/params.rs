@@ -11,6 +11,8 @@
 
 pub use crate::solver::Method;
 
+use super::layout::N_BODIES;
+
 /// How lash and clutch-stage discontinuities are represented.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ContactModel {
@@ -271,7 +273,7 @@ impl Params {
         self.inertia_wheels + self.vehicle_mass * self.tyre_radius * self.tyre_radius
     }
     /// Body inertias in the order EF, C, IS, OSa, OSb, DF, WV.
-    pub fn inertias(&self) -> [f64; 7] {
+    pub fn inertias(&self) -> [f64; N_BODIES] {
         [
             self.inertia_engine,
             self.inertia_clutch_hub,
@@ -284,7 +286,7 @@ impl Params {
     }
     /// Speed of each body per unit engine speed in rigid motion:
     /// 1, 1, 1, 1/alpha_G, 1/alpha_G, 1/(alpha_G alpha_D), 1/(alpha_G alpha_D).
-    pub fn rigid_speed_ratios(&self) -> [f64; 7] {
+    pub fn rigid_speed_ratios(&self) -> [f64; N_BODIES] {
         let g = 1.0 / self.ratio_gear3();
         let d = g / self.ratio_final_drive();
         [1.0, 1.0, 1.0, g, g, d, d]
