@@ -6,6 +6,7 @@ use crate::model::driveline::{Friction, N_STATES, SPEED};
 use crate::model::lash::Contact;
 use crate::metrics::ClunkMetrics;
 use crate::model::driveline::FINAL_DRIVE;
+use crate::model::layout::{CLUTCH, DIFFERENTIAL, N_BODIES, N_LASHES, OUTPUT_SHAFT};
 use crate::model::params::DampingModel;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
 use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, Method, SolverError, Stats};
@@ -13,7 +14,7 @@ use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, Method, SolverError, S
 /// Impacts seen on each lash: a closing of the contact on either flank.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ImpactCounts {
-    pub count: [u32; 4],
+    pub count: [u32; N_LASHES],
 }
 
 /// The model with its discrete state, as the integrator sees it.
@@ -25,34 +26,36 @@ pub struct Plant {
     pub impacts: ImpactCounts,
     pub metrics: ClunkMetrics,
     /// Contact states after the last accepted step (smoothed model bookkeeping).
-    last_contacts: [Contact; 4],
+    last_contacts: [Contact; N_LASHES],
     /// Engine-referred differential speed per rad/s, in rpm.
     referred_rpm: f64,
     final_drive_radius: f64,
 }
 
 impl Plant {
-    fn final_drive_impact(&mut self, t: f64, flank: Contact) {
-        self.impacts.count[FINAL_DRIVE] += 1;
-        self.metrics.impact(t, flank.as_i32() as i8);
+    /// Lash `l` closed at `t` on `flank`; the final drive's impacts are the
+    /// clunk metrics' too.
+    fn impact(&mut self, l: usize, t: f64, flank: Contact) {
+        self.impacts.count[l] += 1;
+        if l == FINAL_DRIVE {
+            self.metrics.impact(t, flank.as_i32() as i8);
+        }
     }
 
+    /// Samples the clunk metrics at a step end. The final-drive load is the
+    /// one the outputs report (`Loads::element`), so under element damping its
+    /// contact damper is in Q3 as it is in `torque.finalDrive`.
     fn sample_metrics(&mut self, t: f64, y: &[f64; N_STATES], accel_differential: f64) {
-        let speed = y[SPEED + 5] * self.referred_rpm;
-        let torque = self.driveline.lashes[FINAL_DRIVE].load_in(y[4], self.modes.lash[FINAL_DRIVE]);
-        let torque = match self.driveline.contact_model() {
-            ContactModel::Exact => torque,
-            ContactModel::Smoothed => self.driveline.lashes[FINAL_DRIVE].load_smoothed(y[4], self.driveline.params.smoothing_sigma),
-        } * self.final_drive_radius;
+        let speed = y[SPEED + DIFFERENTIAL] * self.referred_rpm;
+        let torque = self.driveline.lash_load(FINAL_DRIVE, y, &self.modes) * self.final_drive_radius;
         self.metrics.sample(t, speed, accel_differential, torque);
     }
 }
 
 impl HybridSystem<N_STATES> for Plant {
-    /// Inlined into the integrator's stages (with `rhs_and_events`): called,
-    /// each of a step's four evaluations made the step loop store and reload
-    /// its live vector registers, all of which a call may clobber. Inlined, the
-    /// tip-in runs 9 % faster, with bit-identical results.
+    /// Inlined into the integrator's stages (with `rhs_and_events`): as a call,
+    /// each of a step's four evaluations would make the step loop store and
+    /// reload its live vector registers, all of which a call may clobber.
     #[inline(always)]
     fn rhs(&self, t: f64, y: &[f64; N_STATES], dy: &mut [f64; N_STATES]) {
         self.driveline.derivatives(t, y, &self.modes, &self.inputs, dy);
@@ -80,30 +83,22 @@ impl HybridSystem<N_STATES> for Plant {
 
     fn on_event(&mut self, t: f64, y: &[f64; N_STATES], index: usize) {
         if let Some(l) = self.driveline.switch(t, y, &mut self.modes, &self.inputs, index) {
-            if l == FINAL_DRIVE {
-                self.final_drive_impact(t, self.modes.lash[l]);
-            } else {
-                self.impacts.count[l] += 1;
-            }
+            self.impact(l, t, self.modes.lash[l]);
         }
         self.last_contacts = self.driveline.contacts(y, &self.modes);
     }
 
     fn on_step_with_derivative(&mut self, t: f64, y: &[f64; N_STATES], dy: &[f64; N_STATES]) {
         if self.driveline.contact_model() == ContactModel::Smoothed {
-            let now = self.driveline.contacts(y, &self.modes);
-            for l in 0..4 {
-                if now[l] != Contact::Free && now[l] != self.last_contacts[l] {
-                    if l == FINAL_DRIVE {
-                        self.final_drive_impact(t, now[l]);
-                    } else {
-                        self.impacts.count[l] += 1;
-                    }
+            let (before, now) = (self.last_contacts, self.driveline.contacts(y, &self.modes));
+            for (l, (&was, &is)) in before.iter().zip(&now).enumerate() {
+                if is != Contact::Free && is != was {
+                    self.impact(l, t, is);
                 }
             }
             self.last_contacts = now;
         }
-        self.sample_metrics(t, y, dy[SPEED + 5]);
+        self.sample_metrics(t, y, dy[SPEED + DIFFERENTIAL]);
     }
 
     #[inline]
@@ -147,11 +142,11 @@ pub struct Simulation {
 pub struct Observation {
     pub time: f64,
     /// Body speeds EF, C, IS, OSa, OSb, DF, WV [rad/s].
-    pub speed: [f64; 7],
+    pub speed: [f64; N_BODIES],
     pub loads: Loads,
     /// Relative displacement across each lash (IS, G, D, DS) and its contact.
-    pub lash_displacement: [f64; 4],
-    pub contact: [Contact; 4],
+    pub lash_displacement: [f64; N_LASHES],
+    pub contact: [Contact; N_LASHES],
     pub clutch_deflection: f64,
     pub output_shaft_deflection: f64,
     pub clutch_sticking: bool,
@@ -174,7 +169,7 @@ pub struct SimulationState {
     pub inputs: Inputs,
     pub impacts: ImpactCounts,
     pub metrics: ClunkMetrics,
-    pub last_contacts: [Contact; 4],
+    pub last_contacts: [Contact; N_LASHES],
 }
 
 impl SimulationState {
@@ -194,7 +189,7 @@ impl Plant {
         inputs: Inputs,
         impacts: ImpactCounts,
         metrics: ClunkMetrics,
-        last_contacts: [Contact; 4],
+        last_contacts: [Contact; N_LASHES],
     ) -> Plant {
         let referred_rpm = params.ratio_gear3() * params.ratio_final_drive() * 30.0 / std::f64::consts::PI;
         Plant {
@@ -215,11 +210,7 @@ impl Simulation {
     pub fn new(params: &Params, t0: f64, inputs: Inputs) -> Self {
         let driveline = Driveline::new(params);
         let y0 = driveline.quasi_static_state(params.initial_engine_speed, t0, &inputs);
-        let mut modes = driveline.modes_of(t0, &y0, &inputs);
-        if params.contact_model == ContactModel::Exact && driveline.clutch.has_hysteresis() {
-            modes.friction = Friction::Stick;
-            driveline.resolve_friction(t0, &y0, &mut modes, &inputs);
-        }
+        let modes = driveline.initial_modes(t0, &y0, &inputs);
         let last_contacts = driveline.contacts(&y0, &modes);
         let metrics = ClunkMetrics::new(params.clunk_window_start, params.clunk_impact_window);
         let plant = Plant::assemble(driveline, params, modes, inputs, ImpactCounts::default(), metrics, last_contacts);
@@ -274,8 +265,8 @@ impl Simulation {
             loads,
             lash_displacement: std::array::from_fn(|l| d.lash_displacement(y, l)),
             contact: d.contacts(y, &self.plant.modes),
-            clutch_deflection: y[0],
-            output_shaft_deflection: y[3],
+            clutch_deflection: y[CLUTCH],
+            output_shaft_deflection: y[OUTPUT_SHAFT],
             clutch_sticking: self.plant.modes.friction == Friction::Stick,
             impacts: self.plant.impacts,
             metrics: self.plant.metrics,
@@ -345,3 +336,6 @@ impl Simulation {
         self.solver.invalidate_derivative();
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,290 @@
+//! Whole-run checks of the simulation: a fingerprint of the paper's tip-in B
+//! and tip-out B under several model settings, so a restructuring of the model
+//! that should not change its arithmetic can be shown not to.
+
+use super::*;
+use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
+use crate::model::layout::LASH_ELEMENTS;
+use crate::scenarios::{Event, Shape, TorqueEvent};
+
+/// The xtask scenarios' timing: the event at 0.1 s, 0.5 s after it, 1 ms
+/// communication steps, the clunk window from the event on.
+const EVENT_START: f64 = 0.1;
+const STOP: f64 = 0.6;
+const STEP: f64 = 1e-3;
+
+/// Runs `event` as the FMU's co-simulation master does: the torque and its rate
+/// set at the start of each communication step, then one step.
+fn run(params: &Params, event: &TorqueEvent, mut each_step: impl FnMut(&Simulation)) -> Simulation {
+    let p = Params { clunk_window_start: event.start, ..params.clone() };
+    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(event.torque(0.0).0, 0.0));
+    each_step(&sim);
+    for k in 0..(STOP / STEP).round() as usize {
+        let t = k as f64 * STEP;
+        let (u, du) = event.torque(t);
+        sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+        sim.advance_to(t + STEP).expect("the paper's events integrate");
+        each_step(&sim);
+    }
+    sim
+}
+
+/// FNV-1a over 64-bit words.
+struct Fingerprint(u64);
+
+impl Fingerprint {
+    fn new() -> Self {
+        Fingerprint(0xcbf2_9ce4_8422_2325)
+    }
+    fn word(&mut self, w: u64) {
+        for b in w.to_le_bytes() {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    fn real(&mut self, x: f64) {
+        self.word(x.to_bits());
+    }
+}
+
+/// Hashes of the run: of its motion (the state at every communication point,
+/// then the solver's counts and the discrete modes at the end), and of its
+/// bookkeeping (the impacts counted and the clunk metrics at the end).
+fn fingerprint(params: &Params, event: Event) -> (u64, u64) {
+    let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
+    let mut motion = Fingerprint::new();
+    let sim = run(params, &ev, |sim| sim.state().iter().for_each(|&x| motion.real(x)));
+    let s = sim.stats();
+    for n in [s.accepted_steps, s.rejected_steps, s.rhs_evaluations, s.events] {
+        motion.word(n);
+    }
+    let modes = sim.plant.modes;
+    for c in modes.lash {
+        motion.word(c.as_i32() as u64);
+    }
+    motion.word(modes.stage as u64);
+    motion.word(match modes.friction {
+        Friction::Stick => 0,
+        Friction::Slip(s) => 2 + s as u64,
+    });
+    let mut bookkeeping = Fingerprint::new();
+    for n in sim.plant.impacts.count {
+        bookkeeping.word(u64::from(n));
+    }
+    for x in sim.plant.metrics.to_array() {
+        bookkeeping.real(x);
+    }
+    (motion.0, bookkeeping.0)
+}
+
+/// The settings fingerprinted: label and parameters.
+fn settings() -> Vec<(&'static str, Params)> {
+    let base = Params::default();
+    vec![
+        ("exact", base.clone()),
+        ("smoothed", Params { contact_model: ContactModel::Smoothed, ..base.clone() }),
+        ("exact dopri5", Params { solver_method: Method::Dopri5, ..base.clone() }),
+        ("exact zero lashes", Params { input_spline_lash: 0.0, final_drive_backlash: 0.0, ..base.clone() }),
+        ("smoothed zero lashes", Params { contact_model: ContactModel::Smoothed, gear3_backlash: 0.0, drive_shaft_lash: 0.0, ..base.clone() }),
+        ("exact no hysteresis", Params { clutch_h1: 0.0, clutch_h2: 0.0, ..base.clone() }),
+        ("exact element dampers", Params { damping_model: DampingModel::ElementContact, ..base.clone() }),
+        ("smoothed element dampers", Params { damping_model: DampingModel::ElementContact, contact_model: ContactModel::Smoothed, ..base }),
+    ]
+}
+
+/// Fingerprints (motion, bookkeeping) of tip-in B and tip-out B per setting.
+const RECORDED: &[(&str, [(u64, u64); 2])] = &[
+    ("exact", [(0xfce660a2aa887441, 0x0ea5784a84cceb58), (0xc025bd28c3681208, 0x18eb08342d67ea79)]),
+    ("smoothed", [(0x6be748078bb92bb1, 0x4de624c42c06989f), (0x81f42f4c40fc22d6, 0xb448c39c1664ff39)]),
+    ("exact dopri5", [(0x083db3ea94da12ed, 0x3f9edead6b856405), (0xb2b2bd5ecf180ea5, 0x3d91dca8bdc00c31)]),
+    ("exact zero lashes", [(0xf7a9a2d1e61b2fac, 0x328affc3c7a62d08), (0x9e1a9fdc7df2ca7b, 0xca8e886087d40e09)]),
+    ("smoothed zero lashes", [(0xe85d127a9bb17a8a, 0x2ecef1c70a6f205b), (0x984b09b84722de97, 0xc735648ede6d7f93)]),
+    ("exact no hysteresis", [(0x6e691d681033861a, 0x6e8e4c6a170f2095), (0x09a5dd1b5f6bd610, 0xd1adb9edbbb57fcb)]),
+    ("exact element dampers", [(0x635a640dbb227ae1, 0x0308053da5f642df), (0x904316a5caafc2da, 0x6e80cd1e13ffb3b1)]),
+    ("smoothed element dampers", [(0x92fdf2cc3699de8f, 0x073e87aba636fad6), (0x599d74d0c6a440e1, 0x660173b1c4afa809)]),
+];
+
+#[test]
+fn the_paper_events_run_as_recorded() {
+    let mut wrong = Vec::new();
+    for (label, p) in settings() {
+        let runs = [fingerprint(&p, Event::TipIn), fingerprint(&p, Event::TipOut)];
+        println!("    ({label:?}, [({:#018x}, {:#018x}), ({:#018x}, {:#018x})]),", runs[0].0, runs[0].1, runs[1].0, runs[1].1);
+        if let Some(&(_, recorded)) = RECORDED.iter().find(|r| r.0 == label)
+            && recorded != runs
+        {
+            wrong.push(label);
+        }
+    }
+    assert!(wrong.is_empty(), "runs differ from the recorded ones: {wrong:?}");
+}
+
+/// Element dampers of 20 % of critical: large enough that the damper's share of
+/// a contact load stands well above the sampling errors the tests allow.
+fn element_dampers(contact_model: ContactModel) -> Params {
+    Params { damping_model: DampingModel::ElementContact, damping_ratio: 0.2, contact_model, ..Params::default() }
+}
+
+/// Under element dampers, over the paper's events in both contact models, no
+/// lash in contact ever carries a load against its flank.
+#[test]
+fn a_contact_pushes_and_never_pulls() {
+    let mut pulling = Vec::new();
+    for contact_model in [ContactModel::Exact, ContactModel::Smoothed] {
+        let p = element_dampers(contact_model);
+        for event in [Event::TipIn, Event::TipOut] {
+            let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
+            let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+            // 5 µs samples: a damper of 20 % of critical would pull over the last
+            // 2 zeta / pi = 13 % of a contact, 10 µs or more of a 0.1 ms pulse.
+            let dt: f64 = 5e-6;
+            let mut worst = [0.0_f64; 4];
+            let mut in_contact = [0u32; 4];
+            for k in 0..(0.25 / dt).round() as usize {
+                let t = k as f64 * dt;
+                let (u, du) = ev.torque(t);
+                sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+                sim.advance_to(t + dt).expect("integrates");
+                let o = sim.observe();
+                for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
+                    let flank = f64::from(o.contact[l].as_i32());
+                    if flank != 0.0 {
+                        in_contact[l] += 1;
+                        worst[l] = worst[l].min(flank * o.loads.element[e]);
+                    }
+                }
+            }
+            println!("{contact_model:?} {event:?}: most pulling load per lash {worst:?} (samples in contact {in_contact:?})");
+            assert!(in_contact.iter().all(|&n| n > 0), "every lash is in contact at some point");
+            if worst.iter().any(|&w| w < 0.0) {
+                pulling.push(format!("{contact_model:?} {event:?}: {worst:?}"));
+            }
+        }
+    }
+    assert!(pulling.is_empty(), "contacts pull (most pulling load per lash): {pulling:?}");
+}
+
+/// With element dampers whose limit engages, the stored energy still changes
+/// by the net work of the loads: the dissipated power is the limited damper's.
+#[test]
+fn energy_balance_with_limited_element_dampers() {
+    let p = Params { clutch_h1: 0.0, clutch_h2: 0.0, tolerance: 1e-9, ..element_dampers(ContactModel::Exact) };
+    let ev = TorqueEvent::new(Event::TipIn, Shape::Ramp, 0.05);
+    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    let e0 = sim.stored_energy();
+    let dt = 2e-6;
+    let (mut work, mut engine_work, mut dissipated) = (0.0, 0.0, 0.0);
+    let power = |sim: &Simulation| {
+        let o = sim.observe();
+        let damping = sim.plant.driveline.damping_power(sim.state(), &sim.plant.modes);
+        (sim.net_power(), o.loads.engine_torque * o.speed[0], damping)
+    };
+    let mut before = power(&sim);
+    for k in 0..(0.25 / dt) as usize {
+        let t = k as f64 * dt;
+        let (u, du) = ev.torque(t);
+        sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+        sim.advance_to(t + dt).expect("integrates");
+        let now = power(&sim);
+        work += 0.5 * (before.0 + now.0) * dt;
+        engine_work += 0.5 * (before.1 + now.1) * dt;
+        dissipated += 0.5 * (before.2 + now.2) * dt;
+        before = now;
+    }
+    assert!(sim.observe().impacts.count[FINAL_DRIVE] > 0, "the run must cross the lashes");
+    let de = sim.stored_energy() - e0;
+    // Trapezoidal quadrature at 2 µs of a power with kinks at the switches, and
+    // the integrator at 1e-9, put the balance within 3e-9 of the engine's work
+    // here; 1e-6 leaves margin and still sees the 8e-6 by which counting the
+    // dampers' power without their limit would miss it.
+    assert!(dissipated > 1e-3 * engine_work.abs(), "dampers dissipate {dissipated} J of {engine_work} J");
+    assert!((de - work).abs() < 1e-6 * engine_work.abs(), "dE = {de} J, net work = {work} J, engine work = {engine_work} J");
+}
+
+/// Runs `event` in 1 ms steps up to the one in which the first final-drive
+/// impact happens, then from there in 1 µs steps, and returns, over
+/// the first impact pulse as the outputs show it, the largest
+/// `|torque.finalDrive|` sampled and `clunk.Q3` where the pulse ends.
+fn first_pulse(p: &Params, event: Event) -> (f64, f64) {
+    let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
+    let p = Params { clunk_window_start: ev.start, ..p.clone() };
+    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    let set = |sim: &mut Simulation, t: f64| {
+        let (u, du) = ev.torque(t);
+        sim.set_inputs(Inputs { engine_torque: u, engine_torque_rate: du, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+    };
+    let mut t = 0.0;
+    loop {
+        assert!(t < STOP, "no final-drive impact in {}", ev.name());
+        let before = sim.snapshot();
+        set(&mut sim, t);
+        sim.advance_to(t + STEP).expect("integrates");
+        if sim.plant.metrics.impacts() > 0 {
+            sim.rewind(&before);
+            break;
+        }
+        t += STEP;
+    }
+    let fine = 1e-6;
+    let (mut peak, mut last, mut falling) = (0.0_f64, 0.0_f64, false);
+    for k in 0..(5.0 * STEP / fine).round() as usize {
+        let tk = t + k as f64 * fine;
+        set(&mut sim, tk);
+        sim.advance_to(tk + fine).expect("integrates");
+        let o = sim.observe();
+        if o.metrics.impacts() == 0 {
+            continue;
+        }
+        let m = (o.loads.element[LASH_ELEMENTS[FINAL_DRIVE]] * p.final_drive_radius_wheel).abs();
+        if (falling && m > last) || (last > 0.0 && m == 0.0) {
+            return (peak, o.metrics.q3());
+        }
+        falling |= m < last;
+        peak = peak.max(m);
+        last = m;
+    }
+    panic!("the first pulse of {} lasts more than 4 ms", ev.name());
+}
+
+/// Q3 is measured on the final-drive torque the outputs report, whatever the
+/// damping and contact models.
+#[test]
+fn q3_is_the_peak_of_the_reported_final_drive_torque() {
+    let mut wrong = Vec::new();
+    for contact_model in [ContactModel::Exact, ContactModel::Smoothed] {
+        for p in [Params { contact_model, ..Params::default() }, element_dampers(contact_model)] {
+            for event in [Event::TipIn, Event::TipOut] {
+                let (sampled, q3) = first_pulse(&p, event);
+                println!("{contact_model:?} {:?} {event:?}: max |torque.finalDrive| {sampled:.3} N.m, Q3 {q3:.3} N.m", p.damping_model);
+                // Every communication point is a step end the metric samples, so Q3
+                // is at least the sampled maximum; above it by what 1 µs samples
+                // miss of the peak of a pulse of 100 µs or more (these last
+                // 120-170 µs): for a half sine 1 - cos(pi/2 · 1/100) = 1.2e-4.
+                if !(q3 >= sampled && q3 <= sampled * (1.0 + 1e-3)) {
+                    wrong.push(format!("{contact_model:?} {:?} {event:?}: Q3 {q3} vs sampled {sampled}", p.damping_model));
+                }
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "Q3 is not the peak of the reported torque: {wrong:?}");
+}
+
+/// A lash without play is a permanent joint: in contact throughout, never an
+/// impact, in either contact model, while the lashes with play rattle.
+#[test]
+fn a_lash_without_play_never_impacts() {
+    for contact_model in [ContactModel::Exact, ContactModel::Smoothed] {
+        let p = Params { contact_model, gear3_backlash: 0.0, drive_shaft_lash: 0.0, ..Params::default() };
+        for event in [Event::TipIn, Event::TipOut] {
+            let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
+            let mut always_in_contact = true;
+            let sim = run(&p, &ev, |sim| {
+                let c = sim.observe().contact;
+                always_in_contact &= c[GEAR3] == Contact::Drive && c[DRIVE_SHAFT] == Contact::Drive;
+            });
+            let impacts = sim.plant.impacts.count;
+            assert!(always_in_contact, "{contact_model:?} {event:?}");
+            assert_eq!((impacts[GEAR3], impacts[DRIVE_SHAFT]), (0, 0), "{contact_model:?} {event:?}: {impacts:?}");
+            assert!(impacts[INPUT_SPLINE] > 0 && impacts[FINAL_DRIVE] > 0, "{contact_model:?} {event:?}: {impacts:?}");
+        }
+    }
+}
