@@ -41,8 +41,7 @@ fn exclusive() -> RwLockWriteGuard<'static, ()> {
 
 // --- a recording logger ------------------------------------------------------------------
 
-mod common;
-use common::{Log, Logged, callbacks};
+use clunk_fmi2::conformance::recorder::{Log, Logged, callbacks};
 
 fn guid() -> CString {
     CString::new(GUID).expect("the GUID has no NUL")

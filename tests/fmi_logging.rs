@@ -10,8 +10,7 @@ use driveline_clunk::fmu::exports::*;
 use driveline_clunk::fmu::types::*;
 use driveline_clunk::fmu::variables::VARIABLES;
 
-mod common;
-use common::{Log, Logged, callbacks};
+use clunk_fmi2::conformance::recorder::{Log, Logged, callbacks};
 
 const STEP: f64 = 1e-3;
 

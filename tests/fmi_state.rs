@@ -16,8 +16,7 @@ use driveline_clunk::fmu::GUID;
 use driveline_clunk::fmu::types::*;
 use driveline_clunk::fmu::variables::{Causality, VARIABLES, VarType};
 
-mod common;
-use common::{Log, callbacks};
+use clunk_fmi2::conformance::recorder::{Log, callbacks};
 
 // --- one instance --------------------------------------------------------------------
 

@@ -11,8 +11,7 @@ use driveline_clunk::fmu::types::*;
 use driveline_clunk::fmu::variables::{VARIABLES, VarType};
 use driveline_clunk::model::driveline::SPEED;
 
-mod common;
-use common::{Log, callbacks};
+use clunk_fmi2::conformance::recorder::{Log, callbacks};
 
 fn real_vr(name: &str) -> fmi2ValueReference {
     VARIABLES.iter().find(|v| v.name == name && v.var_type() == VarType::Real).expect(name).vr

@@ -12,8 +12,7 @@ use driveline_clunk::fmu::exports::*;
 use driveline_clunk::fmu::types::*;
 use driveline_clunk::fmu::variables::{Causality, DERIVATIVES, Dependencies, STATES, VARIABLES, VarType, V};
 
-mod common;
-use common::{Log, callbacks};
+use clunk_fmi2::conformance::recorder::{Log, callbacks};
 
 const INPUTS: [&str; 2] = ["engineTorque", "roadDragTorque"];
 

@@ -36,10 +36,7 @@ fn tip_in_b() -> TorqueEvent {
 
 #[test]
 fn energy_balance_without_friction() {
-    let mut p = Params::default();
-    p.clutch_h1 = 0.0;
-    p.clutch_h2 = 0.0;
-    p.tolerance = 1e-9;
+    let p = Params { clutch_h1: 0.0, clutch_h2: 0.0, tolerance: 1e-9, ..Params::default() };
     let ev = tip_in_b();
     let (t0, _) = ev.torque(0.0);
     let mut sim = Simulation::new(&p, 0.0, Inputs::constant(t0, 0.0));
@@ -144,8 +141,7 @@ fn tightening_the_tolerance_tenfold_changes_the_final_drive_torque_by_under_one_
 fn constant_inputs_show_no_ringing() {
     for torque in [-20.0, 80.0] {
         for model in [ContactModel::Exact, ContactModel::Smoothed] {
-            let mut p = Params::default();
-            p.contact_model = model;
+            let p = Params { contact_model: model, ..Params::default() };
             let mut sim = Simulation::new(&p, 0.0, Inputs::constant(torque, 0.0));
             let first = sim.observe();
             let mut worst_accel: f64 = 0.0;
@@ -168,10 +164,7 @@ fn constant_inputs_show_no_ringing() {
 #[test]
 fn smoothed_model_tends_to_the_exact_one_as_sigma_grows() {
     // Without hysteresis, so only the lash and stage laws differ between models.
-    let mut p = Params::default();
-    p.clutch_h1 = 0.0;
-    p.clutch_h2 = 0.0;
-    p.tolerance = 1e-8;
+    let p = Params { clutch_h1: 0.0, clutch_h2: 0.0, tolerance: 1e-8, ..Params::default() };
     let ev = tip_in_b();
     let window = EVENT_START + 0.04;
     let torque = |p: &Params| -> Vec<f64> {

@@ -74,7 +74,7 @@ const fn parameter(vr: u32, name: &str, min: f64, max: f64) -> V {
     }
 }
 
-const fn input(vr: u32, name: &'static str, slot: usize, start: f64, min: f64, max: f64, unit: &'static str, description: &'static str) -> V {
+const fn input(vr: u32, name: &'static str, slot: usize, start: f64, (min, max): (f64, f64), unit: &'static str, description: &'static str) -> V {
     V {
         name,
         vr,
@@ -121,11 +121,11 @@ pub static VARIABLES: &[V] = &[
         derivative_of: None,
     },
     // --- inputs -------------------------------------------------------------------------
-    input(1, "driver.torqueDemand", TORQUE_DEMAND, -20.0, -1000.0, 1000.0, "N.m",
+    input(1, "driver.torqueDemand", TORQUE_DEMAND, -20.0, (-1000.0, 1000.0), "N.m",
         "What the pedal asks of the engine (mean torque); the ECU reads it at its task instants"),
-    input(2, "speed.engine", ENGINE_SPEED, START_ENGINE_SPEED, -2000.0, 2000.0, "rad/s",
+    input(2, "speed.engine", ENGINE_SPEED, START_ENGINE_SPEED, (-2000.0, 2000.0), "rad/s",
         "Crankshaft speed from the driveline (sets the combustion delay and feeds surge damping)"),
-    input(3, "speed.wheels", WHEEL_SPEED, START_WHEEL_SPEED, -1000.0, 1000.0, "rad/s",
+    input(3, "speed.wheels", WHEEL_SPEED, START_WHEEL_SPEED, (-1000.0, 1000.0), "rad/s",
         "Wheel speed from the driveline (ABS sensor), for surge damping"),
     // --- outputs ------------------------------------------------------------------------
     output(10, "engineTorque", Variability::Continuous, "N.m", "Mean engine torque delivered to the flywheel, to the driveline",

@@ -262,7 +262,11 @@ impl<const N: usize> Integrator<N> {
         }
         let (d0, d1) = ((d0 / N as f64).sqrt(), (d1 / N as f64).sqrt());
         let h = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
-        h.min(span).min(self.h_max).min(1e-3).max(1e-9)
+        // min/max rather than clamp: a NaN estimate (a state gone NaN) becomes
+        // a step size, and the step's own check reports the NaN.
+        #[allow(clippy::manual_clamp)]
+        let h = h.min(span).min(self.h_max).min(1e-3).max(1e-9);
+        h
     }
 
     /// Integrates to exactly `t_end`, locating every switching event on the way.

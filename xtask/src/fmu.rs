@@ -65,7 +65,8 @@ fn generated_files(fmu: &FmuCrate) -> Result<(Vec<u8>, Vec<u8>), String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Command::new(cargo)
         .current_dir(&root)
-        .args(["run", "--quiet", "--package", fmu.package, "--example", "fmu_files", "--"])
+        // In release, as this task itself is built: the dependencies are built once.
+        .args(["run", "--release", "--quiet", "--package", fmu.package, "--example", "fmu_files", "--"])
         .arg(&dir)
         .status()
         .map_err(|e| format!("running the fmu_files example of {}: {e}", fmu.package))?;

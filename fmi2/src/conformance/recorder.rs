@@ -18,7 +18,11 @@ pub struct Logged {
 
 pub type Log = Mutex<Vec<Logged>>;
 
-pub fn text(p: *const c_char) -> String {
+/// The text of a C string the FMU passed (empty for NULL).
+///
+/// # Safety
+/// `p` is NULL or a NUL-terminated string.
+unsafe fn text(p: *const c_char) -> String {
     if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
 }
 
@@ -32,9 +36,10 @@ type VariadicLogger = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String,
 unsafe extern "C" fn record_log(env: fmi2ComponentEnvironment, _instance: fmi2String, status: fmi2Status, category: fmi2String, message: fmi2String) {
     // SAFETY: every instance here is created with a live `Log` as its environment.
     let log = unsafe { &*(env as *const Log) };
-    let format = text(message);
+    // SAFETY: the FMU passes NUL-terminated strings.
+    let (format, category) = unsafe { (text(message), text(category)) };
     let message = format.replace("%%", "%");
-    log.lock().unwrap_or_else(|e| e.into_inner()).push(Logged { status, category: text(category), message, format });
+    log.lock().unwrap_or_else(|e| e.into_inner()).push(Logged { status, category, message, format });
 }
 
 /// Callbacks whose logger appends to `log` (which must outlive the instance).
