@@ -101,7 +101,8 @@ macro_rules! calculated {
 
 /// The continuous states, in the order of the state vector: the six element
 /// deflections, then the seven body speeds.
-pub const STATES: &[&str] = &[
+pub const STATES: &[&str] = &STATE_NAMES;
+const STATE_NAMES: [&str; 13] = [
     "clutch.deflection",
     "lash.inputSpline.displacement",
     "lash.gear3.displacement",
@@ -133,41 +134,22 @@ pub const DERIVATIVES: &[&str] = &[
     "der(speed.wheels)",
 ];
 
+/// The states and one input.
+const fn states_and(input: &'static str) -> [&'static str; 14] {
+    let mut all = [input; 14];
+    let mut i = 0;
+    while i < STATE_NAMES.len() {
+        all[i] = STATE_NAMES[i];
+        i += 1;
+    }
+    all
+}
+
 /// What depends directly on an input besides the states: the engine torque
 /// acts on the engine and, through the clutch friction while it sticks, on the
 /// hub; the extra road drag acts on the wheels.
-const STATES_AND_ENGINE_TORQUE: &[&str] = &[
-    "clutch.deflection",
-    "lash.inputSpline.displacement",
-    "lash.gear3.displacement",
-    "outputShaft.deflection",
-    "lash.finalDrive.displacement",
-    "lash.driveShaft.displacement",
-    "speed.engine",
-    "speed.clutchHub",
-    "speed.inputShaft",
-    "speed.outputShaftA",
-    "speed.outputShaftB",
-    "speed.differential",
-    "speed.wheels",
-    "engineTorque",
-];
-const STATES_AND_ROAD_DRAG: &[&str] = &[
-    "clutch.deflection",
-    "lash.inputSpline.displacement",
-    "lash.gear3.displacement",
-    "outputShaft.deflection",
-    "lash.finalDrive.displacement",
-    "lash.driveShaft.displacement",
-    "speed.engine",
-    "speed.clutchHub",
-    "speed.inputShaft",
-    "speed.outputShaftA",
-    "speed.outputShaftB",
-    "speed.differential",
-    "speed.wheels",
-    "roadDragTorque",
-];
+const STATES_AND_ENGINE_TORQUE: &[&str] = &states_and("engineTorque");
+const STATES_AND_ROAD_DRAG: &[&str] = &states_and("roadDragTorque");
 /// Counters and metrics accumulate over the run: no direct dependency.
 const ACCUMULATED: &[&str] = &[];
 
@@ -435,8 +417,8 @@ pub static VARIABLES: &[V] = &[
     real_param!(1062, "solver.tolerance", tolerance, FIXED, "1", Some(1e-12), Some(1e-2), "Relative error tolerance of the integrator"),
     real_param!(1063, "init.engineSpeed", initial_engine_speed, FIXED, "rad/s", Some(0.0), Some(1200.0),
         "Engine speed of the consistent initial state"),
-    real_param!(1070, "clunk.windowStart", clunk_window_start, TUNABLE, "s", None, None,
-        "Time from which the clunk metrics are measured (set it to the start of the torque event)"),
+    real_param!(1070, "clunk.windowStart", clunk_window_start, TUNABLE, "s", POS, None,
+        "Time from which the clunk metrics are measured (set it to the start of the torque event); the default 0 s measures from the start of the run"),
     real_param!(1071, "clunk.impactWindow", clunk_impact_window, FIXED, "s", Some(1e-5), Some(1.0),
         "Longest impact pulse: Q1 and Q3 are taken over each pulse, ended here at the latest"),
     V {
