@@ -55,7 +55,8 @@ outputs: -1 coast flank, 0 free, +1 drive flank.</p>"#,
         event_indicators: Driveline::EVENT_COUNT,
     }),
     state_marker: *b"DCLKSTAT",
-    state_version: 3,
+    // 4: a slip carries the relative speed it started from.
+    state_version: 4,
 };
 
 /// Input slots of the variable table.

@@ -39,9 +39,12 @@ pub fn write(s: &SimulationState, p: &mut Writer) {
     p.u8(s.modes.stage as u8);
     p.u8(match s.modes.friction {
         Friction::Stick => 0,
-        Friction::Slip(1) => 1,
-        Friction::Slip(_) => 2,
+        Friction::Slip { direction: 1, .. } => 1,
+        Friction::Slip { .. } => 2,
     });
+    if let Friction::Slip { from, .. } = s.modes.friction {
+        p.f64(from);
+    }
     let i = &s.inputs;
     p.f64s(&[i.engine_torque, i.engine_torque_rate, i.road_drag, i.road_drag_rate, i.reference_time]);
     s.impacts.count.iter().for_each(|c| p.u64(u64::from(*c)));
@@ -67,8 +70,8 @@ pub fn read(r: &mut Reader) -> Result<SimulationState, String> {
     let stage = Stage::from_index(r.u8()?).ok_or("bad clutch stage")?;
     let friction = match r.u8()? {
         0 => Friction::Stick,
-        1 => Friction::Slip(1),
-        2 => Friction::Slip(-1),
+        1 => Friction::slip(1, r.finite("slip start")?),
+        2 => Friction::slip(-1, r.finite("slip start")?),
         _ => return Err("bad friction state".into()),
     };
     let [engine_torque, engine_torque_rate, road_drag, road_drag_rate, reference_time] = r.finite_array("input")?;

@@ -17,6 +17,21 @@
 use super::layout::Arms;
 use super::smoothing::{smooth_ramp, xi};
 
+/// Relative margin by which the friction demand must exceed the capacity for
+/// a sticking clutch to slip (see [`ClutchDamper::sticking_limit`]): a millionth,
+/// far below any physical spread of a friction level.
+pub const STICK_MARGIN: f64 = 1e-6;
+
+/// How far past its starting speed a slip's relative speed must come back for
+/// the slip to end [rad/s]. The slip's switching function starts at this
+/// value instead of at zero: a host integrator (or this FMU's own) must not
+/// find it at zero where the slip begins, or just after — the relative speed
+/// of two bodies at hundreds of rad/s moves in steps of 6e-14 rad/s, so it
+/// stays exactly at its start for a while, and CVODE stops with "root found at
+/// and very near" a previous one. A ten-billionth of a rad/s, a thousand such
+/// steps, moves no result.
+pub const SLIP_END_OFFSET: f64 = 1e-10;
+
 /// Region of the elastic curve (between located switching points the law is linear).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
@@ -38,12 +53,32 @@ impl Stage {
 }
 
 /// Clutch friction state of the exact model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Friction {
     /// Engine and hub turn together; friction carries whatever keeps them so.
     Stick,
-    /// Slipping; the sign of the relative speed `w_EF − w_C`.
-    Slip(i8),
+    /// Slipping the way `direction` (the sign of the relative speed
+    /// `w_EF − w_C`) says, since the relative speed was `from`: zero for a
+    /// slip found in a state, the stuck speed's round-off for one that left
+    /// sticking. The slip ends when the relative speed returns to `from` (and
+    /// [`SLIP_END_OFFSET`] past it), so its switching function starts on the
+    /// slipping side, never a round-off on the side that would end it at once.
+    Slip { direction: i8, from: f64 },
+}
+
+impl Friction {
+    /// A slip the way `direction` says, starting at relative speed `from`.
+    pub fn slip(direction: i8, from: f64) -> Friction {
+        Friction::Slip { direction, from }
+    }
+
+    /// The slip direction (0 when sticking).
+    pub fn direction(self) -> i8 {
+        match self {
+            Friction::Stick => 0,
+            Friction::Slip { direction, .. } => direction,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -191,6 +226,16 @@ impl ClutchDamper {
         0.5 * self.hysteresis_in(stage)
     }
 
+    /// The most friction sticking can hold: the capacity and a margin of
+    /// [`STICK_MARGIN`]. A slip then starts only with the demand clear of the
+    /// capacity, so the relative speed leaves zero at a rate the integrator
+    /// sees within a step; at a demand a round-off above the capacity it would
+    /// not, and the slip would read as stopped again at once.
+    #[inline]
+    pub fn sticking_limit(&self, stage: Stage) -> f64 {
+        self.friction_capacity(stage) * (1.0 + STICK_MARGIN)
+    }
+
     /// Friction that keeps the two bodies at equal acceleration, given the other
     /// torques on them and their inertias:
     /// `T_H = (I_C tau_EF − I_EF tau_C) / (I_EF + I_C)`.
@@ -204,7 +249,7 @@ impl ClutchDamper {
     #[inline(always)]
     pub fn friction_in(&self, stage: Stage, friction: Friction, sticking: impl FnOnce() -> f64) -> f64 {
         match friction {
-            Friction::Slip(s) => self.friction_capacity(stage) * f64::from(s),
+            Friction::Slip { direction, .. } => self.friction_capacity(stage) * f64::from(direction),
             Friction::Stick => sticking(),
         }
     }
@@ -215,25 +260,26 @@ impl ClutchDamper {
         let friction = if self.has_hysteresis() && v == 0.0 {
             Friction::Stick
         } else {
-            Friction::Slip(if v >= 0.0 { 1 } else { -1 })
+            Friction::slip(if v >= 0.0 { 1 } else { -1 }, 0.0)
         };
         (self.stage_of(d), friction)
     }
 
     /// Karnopp's rule: sticking ends when the friction `demand` needed to stick
-    /// exceeds the capacity, slipping the way the demand pulls.
-    pub fn resolve(&self, stage: Stage, friction: Friction, demand: f64) -> Friction {
-        let capacity = self.friction_capacity(stage);
+    /// exceeds the sticking limit, slipping the way the demand pulls from the
+    /// relative speed `v` it had while stuck.
+    pub fn resolve(&self, stage: Stage, friction: Friction, demand: f64, v: f64) -> Friction {
+        let limit = self.sticking_limit(stage);
         match friction {
-            Friction::Stick if demand > capacity => Friction::Slip(1),
-            Friction::Stick if demand < -capacity => Friction::Slip(-1),
+            Friction::Stick if demand > limit => Friction::slip(1, v),
+            Friction::Stick if demand < -limit => Friction::slip(-1, v),
             other => other,
         }
     }
 
     // --- switching functions of the exact model -------------------------------
     // 0..3: stage boundaries at [phi12, 0, phi11]; 3..5: friction (slip:
-    // s·v; stick: capacity ∓ demand).
+    // s·(v − from) + offset; stick: sticking limit ∓ demand).
 
     pub const EVENT_COUNT: usize = 5;
 
@@ -246,10 +292,10 @@ impl ClutchDamper {
             return [a, b, c, 1.0, 1.0];
         }
         match friction {
-            Friction::Slip(s) => [a, b, c, f64::from(s) * v, 1.0],
+            Friction::Slip { direction, from } => [a, b, c, f64::from(direction) * (v - from) + SLIP_END_OFFSET, 1.0],
             Friction::Stick => {
-                let (demand, capacity) = (stick_demand(), self.friction_capacity(stage));
-                [a, b, c, capacity - demand, capacity + demand]
+                let (demand, limit) = (stick_demand(), self.sticking_limit(stage));
+                [a, b, c, limit - demand, limit + demand]
             }
         }
     }
@@ -266,17 +312,18 @@ impl ClutchDamper {
         [a, b, c, 1.0, 1.0]
     }
 
-    /// Stage and friction state after switching function `event` crossed; a
-    /// slip reaching zero speed sticks, to be confirmed by [`resolve`](Self::resolve).
-    pub fn cross(stage: Stage, friction: Friction, event: usize) -> (Stage, Friction) {
+    /// Stage and friction state after switching function `event` crossed at
+    /// relative speed `v`; a slip reaching its starting speed sticks, to be
+    /// confirmed by [`resolve`](Self::resolve).
+    pub fn cross(stage: Stage, friction: Friction, event: usize, v: f64) -> (Stage, Friction) {
         let toggle = |a: Stage, b: Stage| if stage == a { b } else { a };
         match event {
             0 => (toggle(Stage::NegativeSecond, Stage::NegativeFirst), friction),
             1 => (toggle(Stage::NegativeFirst, Stage::PositiveFirst), friction),
             2 => (toggle(Stage::PositiveFirst, Stage::PositiveSecond), friction),
             _ => match friction {
-                Friction::Slip(_) => (stage, Friction::Stick),
-                Friction::Stick => (stage, Friction::Slip(if event == 3 { 1 } else { -1 })),
+                Friction::Slip { .. } => (stage, Friction::Stick),
+                Friction::Stick => (stage, Friction::slip(if event == 3 { 1 } else { -1 }, v)),
             },
         }
     }
@@ -378,17 +425,17 @@ mod tests {
         assert_eq!((c.friction_capacity(first), c.friction_capacity(second)), (0.25, 3.0));
         // Sticking holds while the demand is within ±H/2 of the stage...
         for (stage, demand) in [(first, 0.2), (first, -0.25), (second, 2.9), (second, -3.0)] {
-            assert_eq!(c.resolve(stage, Friction::Stick, demand), Friction::Stick, "{stage:?} {demand}");
+            assert_eq!(c.resolve(stage, Friction::Stick, demand, 0.0), Friction::Stick, "{stage:?} {demand}");
         }
         // ...and ends beyond it, slipping the way the demand pulls.
-        assert_eq!(c.resolve(first, Friction::Stick, 0.3), Friction::Slip(1));
-        assert_eq!(c.resolve(first, Friction::Stick, -0.3), Friction::Slip(-1));
-        assert_eq!(c.resolve(second, Friction::Stick, 3.1), Friction::Slip(1));
+        assert_eq!(c.resolve(first, Friction::Stick, 0.3, 0.0), Friction::slip(1, 0.0));
+        assert_eq!(c.resolve(first, Friction::Stick, -0.3, 0.0), Friction::slip(-1, 0.0));
+        assert_eq!(c.resolve(second, Friction::Stick, 3.1, 0.0), Friction::slip(1, 0.0));
         // Slipping is left by the speed crossing zero, not by the demand.
-        assert_eq!(c.resolve(first, Friction::Slip(-1), 10.0), Friction::Slip(-1));
+        assert_eq!(c.resolve(first, Friction::slip(-1, 0.0), 10.0, 0.0), Friction::slip(-1, 0.0));
         // The friction torque: H/2 against the slip, or what sticking needs.
-        assert_eq!(c.friction_in(second, Friction::Slip(1), || unreachable!()), 3.0);
-        assert_eq!(c.friction_in(second, Friction::Slip(-1), || unreachable!()), -3.0);
+        assert_eq!(c.friction_in(second, Friction::slip(1, 0.0), || unreachable!()), 3.0);
+        assert_eq!(c.friction_in(second, Friction::slip(-1, 0.0), || unreachable!()), -3.0);
         assert_eq!(c.friction_in(second, Friction::Stick, || 1.25), 1.25);
     }
 
@@ -406,12 +453,12 @@ mod tests {
     fn a_state_sticks_at_zero_slip_speed_only_with_hysteresis() {
         let c = paper_damper();
         assert_eq!(c.modes_of(0.01, 0.0), (Stage::PositiveFirst, Friction::Stick));
-        assert_eq!(c.modes_of(0.2, 1e-9), (Stage::PositiveSecond, Friction::Slip(1)));
-        assert_eq!(c.modes_of(-0.01, -1e-9), (Stage::NegativeFirst, Friction::Slip(-1)));
+        assert_eq!(c.modes_of(0.2, 1e-9), (Stage::PositiveSecond, Friction::slip(1, 0.0)));
+        assert_eq!(c.modes_of(-0.01, -1e-9), (Stage::NegativeFirst, Friction::slip(-1, 0.0)));
         let smooth = ClutchDamper { h1: 0.0, h2: 0.0, ..c };
-        assert_eq!(smooth.modes_of(-0.2, 0.0), (Stage::NegativeSecond, Friction::Slip(1)));
+        assert_eq!(smooth.modes_of(-0.2, 0.0), (Stage::NegativeSecond, Friction::slip(1, 0.0)));
         // Without hysteresis the friction switching functions stay inert.
-        assert_eq!(smooth.switching(0.01, -3.0, Stage::PositiveFirst, Friction::Slip(1), || unreachable!())[3..], [1.0, 1.0]);
+        assert_eq!(smooth.switching(0.01, -3.0, Stage::PositiveFirst, Friction::slip(1, 0.0), || unreachable!())[3..], [1.0, 1.0]);
     }
 
     #[test]
@@ -421,30 +468,41 @@ mod tests {
         // crossing of a stage boundary leads to the stage beyond it.
         let inside = [(2.0 * c.phi12, Stage::NegativeSecond), (0.5 * c.phi12, Stage::NegativeFirst), (0.5 * c.phi11, Stage::PositiveFirst), (2.0 * c.phi11, Stage::PositiveSecond)];
         for (d, stage) in inside {
-            let g = c.switching(d, 1.0, stage, Friction::Slip(1), || unreachable!());
+            let g = c.switching(d, 1.0, stage, Friction::slip(1, 0.0), || unreachable!());
             let s = ClutchDamper::expected_signs(stage);
             assert!(g.iter().zip(s).all(|(g, s)| g * s > 0.0), "{stage:?}: {g:?} vs {s:?}");
         }
         for (k, pair) in inside.windows(2).enumerate() {
             let ((_, below), (_, above)) = (pair[0], pair[1]);
-            assert_eq!(ClutchDamper::cross(below, Friction::Stick, k), (above, Friction::Stick));
-            assert_eq!(ClutchDamper::cross(above, Friction::Slip(1), k), (below, Friction::Slip(1)));
+            assert_eq!(ClutchDamper::cross(below, Friction::Stick, k, 0.0), (above, Friction::Stick));
+            assert_eq!(ClutchDamper::cross(above, Friction::slip(1, 0.0), k, 0.0), (below, Friction::slip(1, 0.0)));
         }
+        // A slip that leaves sticking starts on the slipping side, by the
+        // offset, whatever round-off the stuck relative speed carries; it ends
+        // only once the speed has come back past its start.
+        let stuck = -5.684341886080802e-14;
+        let left = c.resolve(Stage::PositiveFirst, Friction::Stick, 0.26, stuck);
+        assert_eq!(left, Friction::slip(1, stuck));
+        let at = |v: f64| c.switching(0.01, v, Stage::PositiveFirst, left, || unreachable!())[3];
+        assert_eq!(at(stuck), SLIP_END_OFFSET);
+        assert!(at(stuck - 1e-13) > 0.0 && at(stuck - 2.0 * SLIP_END_OFFSET) < 0.0);
+        // A demand within the margin above the capacity still sticks.
+        assert_eq!(c.resolve(Stage::PositiveFirst, Friction::Stick, 0.25 * (1.0 + 0.5 * STICK_MARGIN), 0.0), Friction::Stick);
         // Slipping ahead (s v > 0): the slip function is positive; it crosses
         // zero as the speeds meet, and the damper sticks.
-        let slip = c.switching(0.01, 0.5, Stage::PositiveFirst, Friction::Slip(1), || unreachable!());
+        let slip = c.switching(0.01, 0.5, Stage::PositiveFirst, Friction::slip(1, 0.0), || unreachable!());
         assert!(slip[3] > 0.0 && slip[4] > 0.0);
-        assert!(c.switching(0.01, -0.5, Stage::PositiveFirst, Friction::Slip(1), || unreachable!())[3] < 0.0);
-        assert_eq!(ClutchDamper::cross(Stage::PositiveFirst, Friction::Slip(1), 3), (Stage::PositiveFirst, Friction::Stick));
+        assert!(c.switching(0.01, -0.5, Stage::PositiveFirst, Friction::slip(1, 0.0), || unreachable!())[3] < 0.0);
+        assert_eq!(ClutchDamper::cross(Stage::PositiveFirst, Friction::slip(1, 0.0), 3, 0.0), (Stage::PositiveFirst, Friction::Stick));
         // Sticking: both functions positive within the capacity; a demand above
         // it crosses the first (slip ahead), below its negative the second.
         let stick = |demand: f64| c.switching(0.01, 0.0, Stage::PositiveFirst, Friction::Stick, || demand);
         assert!(stick(0.1)[3] > 0.0 && stick(0.1)[4] > 0.0);
         assert!(stick(0.3)[3] < 0.0 && stick(-0.3)[4] < 0.0);
-        for (event, slip, demand) in [(3, Friction::Slip(1), 0.3), (4, Friction::Slip(-1), -0.3)] {
-            assert_eq!(ClutchDamper::cross(Stage::PositiveFirst, Friction::Stick, event), (Stage::PositiveFirst, slip));
+        for (event, slip, demand) in [(3, Friction::slip(1, 0.0), 0.3), (4, Friction::slip(-1, 0.0), -0.3)] {
+            assert_eq!(ClutchDamper::cross(Stage::PositiveFirst, Friction::Stick, event, 0.0), (Stage::PositiveFirst, slip));
             // Karnopp's rule reaches the same state from the demand.
-            assert_eq!(c.resolve(Stage::PositiveFirst, Friction::Stick, demand), slip);
+            assert_eq!(c.resolve(Stage::PositiveFirst, Friction::Stick, demand, 0.0), slip);
         }
     }
 

@@ -23,7 +23,7 @@ pub use super::layout::{
 };
 
 /// Discrete modes of the exact model (fixed between located events).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Modes {
     pub lash: [Contact; N_LASHES],
     pub stage: Stage,
@@ -369,7 +369,7 @@ impl Driveline {
     pub fn resolve_friction(&self, t: f64, y: &[f64; N_STATES], modes: &mut Modes, inputs: &Inputs) {
         if modes.friction == Friction::Stick {
             let (demand, _) = self.stick_demand(t, y, modes, inputs);
-            modes.friction = self.elements.clutch.resolve(modes.stage, modes.friction, demand);
+            modes.friction = self.elements.clutch.resolve(modes.stage, modes.friction, demand, Self::clutch_slip_speed(y));
         }
     }
 
@@ -468,7 +468,8 @@ impl Driveline {
                 impact = Some(l);
             }
         } else if index < Self::EVENT_COUNT {
-            (modes.stage, modes.friction) = ClutchDamper::cross(modes.stage, modes.friction, index - CLUTCH_EVENTS);
+            (modes.stage, modes.friction) =
+                ClutchDamper::cross(modes.stage, modes.friction, index - CLUTCH_EVENTS, Self::clutch_slip_speed(y));
         }
         self.resolve_friction(t, y, modes, inputs);
         impact

@@ -64,7 +64,7 @@ fn fingerprint(params: &Params, event: Event) -> (u64, u64) {
     motion.word(modes.stage as u64);
     motion.word(match modes.friction {
         Friction::Stick => 0,
-        Friction::Slip(s) => 2 + s as u64,
+        Friction::Slip { direction, .. } => 2 + direction as u64,
     });
     let mut bookkeeping = Fingerprint::new();
     for n in sim.plant.impacts.count {
@@ -92,14 +92,17 @@ fn settings() -> Vec<(&'static str, Params)> {
 }
 
 /// Fingerprints (motion, bookkeeping) of tip-in B and tip-out B per setting.
+/// Last changed when a slip started from sticking came to carry its starting
+/// speed and to end 1e-10 rad/s past it (the exact runs with hysteresis moved
+/// by round-off).
 const RECORDED: &[(&str, [(u64, u64); 2])] = &[
-    ("exact", [(0xfce660a2aa887441, 0x0ea5784a84cceb58), (0xc025bd28c3681208, 0x18eb08342d67ea79)]),
+    ("exact", [(0xdca2eaeb37e331ef, 0xfcf3ab57190dd0af), (0x3630672477b63396, 0xa6fd68b4f0e161d9)]),
     ("smoothed", [(0x6be748078bb92bb1, 0x4de624c42c06989f), (0x81f42f4c40fc22d6, 0xb448c39c1664ff39)]),
-    ("exact dopri5", [(0x083db3ea94da12ed, 0x3f9edead6b856405), (0xb2b2bd5ecf180ea5, 0x3d91dca8bdc00c31)]),
-    ("exact zero lashes", [(0xf7a9a2d1e61b2fac, 0x328affc3c7a62d08), (0x9e1a9fdc7df2ca7b, 0xca8e886087d40e09)]),
+    ("exact dopri5", [(0x29a5dc5f517a64eb, 0xcbf6919c74c04e56), (0x51c562512719a03c, 0x5751f698ba38db5c)]),
+    ("exact zero lashes", [(0x9b34443d6ff10802, 0x5db9138448caf829), (0xfbc6acc8f1815853, 0x981950600401eae4)]),
     ("smoothed zero lashes", [(0xe85d127a9bb17a8a, 0x2ecef1c70a6f205b), (0x984b09b84722de97, 0xc735648ede6d7f93)]),
     ("exact no hysteresis", [(0x6e691d681033861a, 0x6e8e4c6a170f2095), (0x09a5dd1b5f6bd610, 0xd1adb9edbbb57fcb)]),
-    ("exact element dampers", [(0x635a640dbb227ae1, 0x0308053da5f642df), (0x904316a5caafc2da, 0x6e80cd1e13ffb3b1)]),
+    ("exact element dampers", [(0x63314cc4c103bdb0, 0x26acc46055061d46), (0xfbe2bf2d5ca2ac1e, 0x5dbd3d681f69a92d)]),
     ("smoothed element dampers", [(0x92fdf2cc3699de8f, 0x073e87aba636fad6), (0x599d74d0c6a440e1, 0x660173b1c4afa809)]),
 ];
 
@@ -286,5 +289,30 @@ fn a_lash_without_play_never_impacts() {
             assert_eq!((impacts[GEAR3], impacts[DRIVE_SHAFT]), (0, 0), "{contact_model:?} {event:?}: {impacts:?}");
             assert!(impacts[INPUT_SPLINE] > 0 && impacts[FINAL_DRIVE] > 0, "{contact_model:?} {event:?}: {impacts:?}");
         }
+    }
+}
+
+/// A slip that leaves sticking at a demand a hair above the capacity, while the
+/// hub's oscillation turns the relative speed back within a step: the
+/// lash-tolerance Monte Carlo found such drivelines (0.1 % of its cases), where
+/// the slip read as ended at once and the integrator gave up after 64 switching
+/// events at one instant.
+#[test]
+fn a_slip_from_sticking_at_the_capacity_does_not_chatter() {
+    let p = Params {
+        input_spline_lash: 0.001891277345836651,
+        gear3_backlash: 4.489678020560208e-05,
+        final_drive_backlash: 4.8904253314683355e-05,
+        drive_shaft_lash: 0.006187472219005041,
+        clunk_window_start: EVENT_START,
+        ..Params::default()
+    };
+    let ev = TorqueEvent::new(Event::TipIn, Shape::Ramp, EVENT_START);
+    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    for k in 0..(STOP / STEP).round() as usize {
+        let t = k as f64 * STEP;
+        let (torque, rate) = ev.torque(t);
+        sim.set_inputs(Inputs { engine_torque: torque, engine_torque_rate: rate, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t });
+        sim.advance_to((k + 1) as f64 * STEP).unwrap_or_else(|e| panic!("step {k}: {e}"));
     }
 }
