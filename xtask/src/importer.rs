@@ -1,6 +1,8 @@
-//! A small FMI 2.0 Co-Simulation importer: unpacks an .fmu, reads its model
-//! description, loads the binary with `dlopen` and calls it through the C ABI,
-//! exactly as a master would. Used by the main job and the benchmarks.
+//! A general FMI 2.0 Co-Simulation importer: unpacks an .fmu, reads its model
+//! description (every variable with its type, causality and start value, and
+//! the direct dependencies of the outputs), loads the binary with `dlopen` and
+//! calls it through the C ABI, exactly as a master would. Used by the main
+//! job, the benchmarks, the report and the co-simulation master.
 
 use std::collections::HashMap;
 use std::ffi::{CStr, CString, c_char, c_void};
@@ -23,30 +25,189 @@ type DoStepFn = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Bool
 type StateOutFn = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
 type StateInFn = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
 
-/// Non-variadic stand-in for the variadic FMI logger. The FMU always passes its
-/// text as `"%s", text`, and on x86-64 / AArch64 Linux a variadic call passes
-/// these arguments in the same registers a plain call does.
+/// The text of a logger message whose format string takes no arguments: the
+/// project's FMUs pass their text as the format with every `%` doubled.
+pub fn message_text(format: &str) -> String {
+    format.replace("%%", "%")
+}
+
+/// Non-variadic stand-in for the variadic FMI logger. The FMUs pass no
+/// arguments after the format, and on x86-64 / AArch64 Linux a variadic call
+/// passes the fixed arguments in the same registers a plain call does.
 unsafe extern "C" fn print_log(
     _env: fmi2ComponentEnvironment,
     instance: fmi2String,
     status: fmi2Status,
     category: fmi2String,
     message: fmi2String,
-    arg: *const c_char,
 ) {
     let s = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
-    let text = if s(message) == "%s" { s(arg) } else { s(message) };
-    eprintln!("[{}] {} status {status}: {text}", s(instance), s(category));
+    eprintln!("[{}] {} status {status}: {}", s(instance), s(category), message_text(&s(message)));
 }
 
+/// The type of a scalar variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+impl Causality {
+    fn parse(s: &str) -> Option<Causality> {
+        Some(match s {
+            "parameter" => Causality::Parameter,
+            "calculatedParameter" => Causality::CalculatedParameter,
+            "input" => Causality::Input,
+            "output" => Causality::Output,
+            "local" => Causality::Local,
+            "independent" => Causality::Independent,
+            _ => return None,
+        })
+    }
+}
+
+/// A value of one of the types a master exchanges.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+}
+
+impl Value {
+    /// As a number (Booleans as 0 or 1), for tables and CSV.
+    pub fn as_f64(self) -> f64 {
+        match self {
+            Value::Real(v) => v,
+            Value::Integer(v) => f64::from(v),
+            Value::Boolean(b) => f64::from(u8::from(b)),
+        }
+    }
+}
+
+/// A scalar variable of the model description.
+#[derive(Clone, Debug)]
 pub struct Variable {
+    pub name: String,
     pub vr: u32,
+    pub var_type: VarType,
+    pub causality: Causality,
+    /// `fixed`, `tunable`, `discrete`, `continuous` or `constant`.
+    pub variability: String,
+    pub unit: Option<String>,
+    /// For outputs, the inputs they depend on directly (ModelStructure);
+    /// `None` when the description does not say, which means all of them.
+    pub input_dependencies: Option<Vec<String>>,
+}
+
+impl Variable {
+    /// A value of this variable's type parsed from text (an SSV value, a
+    /// command-line setting).
+    pub fn parse_value(&self, text: &str) -> Result<Value, String> {
+        let bad = |e: String| format!("{}: `{text}` is not a valid {:?} value ({e})", self.name, self.var_type);
+        match self.var_type {
+            VarType::Real => text.trim().parse().map(Value::Real).map_err(|e: std::num::ParseFloatError| bad(e.to_string())),
+            VarType::Integer | VarType::Enumeration => {
+                text.trim().parse().map(Value::Integer).map_err(|e: std::num::ParseIntError| bad(e.to_string()))
+            }
+            VarType::Boolean => match text.trim() {
+                "true" | "1" => Ok(Value::Boolean(true)),
+                "false" | "0" => Ok(Value::Boolean(false)),
+                _ => Err(bad("expected true, false, 1 or 0".into())),
+            },
+            VarType::String => Err(format!("{}: String variables are not supported by this importer", self.name)),
+        }
+    }
+}
+
+/// What a master needs of `modelDescription.xml`.
+#[derive(Clone, Debug)]
+pub struct ModelDescription {
+    pub guid: String,
+    pub model_identifier: String,
+    /// In the order of ModelVariables.
+    pub variables: Vec<Variable>,
+}
+
+impl ModelDescription {
+    pub fn parse(xml: &str) -> Result<ModelDescription, String> {
+        let doc = roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
+        let root = doc.root_element();
+        let guid = root.attribute("guid").ok_or("modelDescription.xml has no guid")?.to_string();
+        let model_identifier = root
+            .children()
+            .find(|n| n.has_tag_name("CoSimulation"))
+            .and_then(|n| n.attribute("modelIdentifier"))
+            .ok_or("modelDescription.xml has no CoSimulation modelIdentifier")?
+            .to_string();
+        let mut variables = Vec::new();
+        for sv in root.descendants().filter(|n| n.has_tag_name("ScalarVariable")) {
+            let name = sv.attribute("name").ok_or("a ScalarVariable has no name")?.to_string();
+            let vr = sv.attribute("valueReference").and_then(|v| v.parse().ok()).ok_or(format!("{name}: no valueReference"))?;
+            let causality = match sv.attribute("causality") {
+                None => Causality::Local,
+                Some(c) => Causality::parse(c).ok_or(format!("{name}: unknown causality {c}"))?,
+            };
+            let typed = sv.children().find(|n| n.is_element()).ok_or(format!("{name}: no type element"))?;
+            let var_type = match typed.tag_name().name() {
+                "Real" => VarType::Real,
+                "Integer" => VarType::Integer,
+                "Boolean" => VarType::Boolean,
+                "String" => VarType::String,
+                "Enumeration" => VarType::Enumeration,
+                other => return Err(format!("{name}: unknown type {other}")),
+            };
+            variables.push(Variable {
+                name,
+                vr,
+                var_type,
+                causality,
+                variability: sv.attribute("variability").unwrap_or("continuous").to_string(),
+                unit: typed.attribute("unit").map(str::to_string),
+                input_dependencies: None,
+            });
+        }
+        let outputs = root
+            .children()
+            .find(|n| n.has_tag_name("ModelStructure"))
+            .and_then(|ms| ms.children().find(|n| n.has_tag_name("Outputs")));
+        let inputs: Vec<usize> = (0..variables.len()).filter(|&i| variables[i].causality == Causality::Input).collect();
+        for unknown in outputs.iter().flat_map(|o| o.children().filter(|n| n.has_tag_name("Unknown"))) {
+            let index: usize = unknown.attribute("index").and_then(|i| i.parse().ok()).ok_or("ModelStructure: an Unknown without index")?;
+            let i = index.checked_sub(1).filter(|&i| i < variables.len()).ok_or(format!("ModelStructure: index {index} out of range"))?;
+            let Some(deps) = unknown.attribute("dependencies") else { continue };
+            let mut direct = Vec::new();
+            for d in deps.split_whitespace() {
+                let j: usize = d.parse().map_err(|_| format!("ModelStructure: dependency `{d}` is not an index"))?;
+                if inputs.contains(&(j.wrapping_sub(1))) {
+                    direct.push(variables[j - 1].name.clone());
+                }
+            }
+            variables[i].input_dependencies = Some(direct);
+        }
+        Ok(ModelDescription { guid, model_identifier, variables })
+    }
 }
 
 pub struct Fmu {
     _lib: Library,
     _dir: PathBuf,
     pub guid: String,
+    pub model_identifier: String,
+    /// Every variable by name.
     pub variables: HashMap<String, Variable>,
     pub binary_size: u64,
     instantiate: InstantiateFn,
@@ -59,6 +220,8 @@ pub struct Fmu {
     set_real: SetRealFn,
     get_integer: GetIntegerFn,
     set_integer: SetIntegerFn,
+    get_boolean: GetIntegerFn,
+    set_boolean: SetIntegerFn,
     set_input_derivatives: InputDerivativesFn,
     do_step: DoStepFn,
     get_state: StateOutFn,
@@ -78,30 +241,16 @@ fn check(status: fmi2Status, what: &str) -> Result<(), String> {
 }
 
 impl Fmu {
-    /// Unpacks `fmu` into `dir` and loads it.
+    /// Unpacks `fmu` into `dir` (emptied first) and loads it.
     pub fn load(fmu: &Path, dir: &Path) -> Result<Fmu, String> {
         let _ = std::fs::remove_dir_all(dir);
         let file = std::fs::File::open(fmu).map_err(|e| format!("opening {}: {e}", fmu.display()))?;
         let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("reading {}: {e}", fmu.display()))?;
         archive.extract(dir).map_err(|e| format!("unpacking {}: {e}", fmu.display()))?;
-        let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
-        let doc = roxmltree::Document::parse(&xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
-        let root = doc.root_element();
-        let guid = root.attribute("guid").ok_or("modelDescription.xml has no guid")?.to_string();
-        let id = root
-            .children()
-            .find(|n| n.has_tag_name("CoSimulation"))
-            .and_then(|n| n.attribute("modelIdentifier"))
-            .ok_or("modelDescription.xml has no CoSimulation modelIdentifier")?
-            .to_string();
-        let mut variables = HashMap::new();
-        for sv in root.descendants().filter(|n| n.has_tag_name("ScalarVariable")) {
-            let name = sv.attribute("name").unwrap_or_default().to_string();
-            let vr = sv.attribute("valueReference").and_then(|v| v.parse().ok()).ok_or(format!("{name}: no valueReference"))?;
-            variables.insert(name, Variable { vr });
-        }
-        let so = dir.join("binaries/linux64").join(format!("{id}.so"));
-        let binary_size = std::fs::metadata(&so).map_err(|e| e.to_string())?.len();
+        let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let md = ModelDescription::parse(&xml).map_err(|e| format!("{}: {e}", fmu.display()))?;
+        let so = dir.join("binaries/linux64").join(format!("{}.so", md.model_identifier));
+        let binary_size = std::fs::metadata(&so).map_err(|e| format!("{}: {e}", so.display()))?.len();
         // SAFETY: loading the FMU's binary runs no initialisers of concern (a Rust cdylib).
         let lib = unsafe { Library::new(&so) }.map_err(|e| format!("loading {}: {e}", so.display()))?;
         macro_rules! sym {
@@ -111,8 +260,9 @@ impl Fmu {
             };
         }
         Ok(Fmu {
-            guid,
-            variables,
+            guid: md.guid,
+            model_identifier: md.model_identifier,
+            variables: md.variables.into_iter().map(|v| (v.name.clone(), v)).collect(),
             binary_size,
             instantiate: sym!(b"fmi2Instantiate", InstantiateFn),
             free: sym!(b"fmi2FreeInstance", FreeFn),
@@ -124,6 +274,8 @@ impl Fmu {
             set_real: sym!(b"fmi2SetReal", SetRealFn),
             get_integer: sym!(b"fmi2GetInteger", GetIntegerFn),
             set_integer: sym!(b"fmi2SetInteger", SetIntegerFn),
+            get_boolean: sym!(b"fmi2GetBoolean", GetIntegerFn),
+            set_boolean: sym!(b"fmi2SetBoolean", SetIntegerFn),
             set_input_derivatives: sym!(b"fmi2SetRealInputDerivatives", InputDerivativesFn),
             do_step: sym!(b"fmi2DoStep", DoStepFn),
             get_state: sym!(b"fmi2GetFMUstate", StateOutFn),
@@ -134,15 +286,20 @@ impl Fmu {
         })
     }
 
+    pub fn variable(&self, name: &str) -> Result<&Variable, String> {
+        self.variables.get(name).ok_or_else(|| format!("{} has no variable {name}", self.model_identifier))
+    }
+
     pub fn vr(&self, name: &str) -> Result<u32, String> {
-        self.variables.get(name).map(|v| v.vr).ok_or_else(|| format!("the FMU has no variable {name}"))
+        self.variable(name).map(|v| v.vr)
     }
 
     pub fn instantiate(&self, name: &str, logging: bool) -> Result<Instance<'_>, String> {
         let c_name = CString::new(name).map_err(|e| e.to_string())?;
         let guid = CString::new(self.guid.clone()).map_err(|e| e.to_string())?;
         // SAFETY: see `print_log`; the pointer types differ only in the variadic tail.
-        let logger: fmi2CallbackLogger = Some(unsafe { std::mem::transmute::<*const c_void, _>(print_log as *const c_void) });
+        type VariadicLogger = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+        let logger: fmi2CallbackLogger = Some(unsafe { std::mem::transmute::<*const c_void, VariadicLogger>(print_log as *const c_void) });
         let callbacks = Box::new(fmi2CallbackFunctions {
             logger,
             allocateMemory: None,
@@ -154,13 +311,16 @@ impl Fmu {
             (self.instantiate)(c_name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), c"".as_ptr(), &*callbacks, fmi2False, i32::from(logging))
         };
         if c.is_null() {
-            return Err("fmi2Instantiate returned NULL".into());
+            return Err(format!("fmi2Instantiate of {} returned NULL", self.model_identifier));
         }
         Ok(Instance { fmu: self, c, _name: c_name, _callbacks: callbacks })
     }
 }
 
 impl Instance<'_> {
+    pub fn fmu(&self) -> &Fmu {
+        self.fmu
+    }
     pub fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<(), String> {
         check(unsafe { (self.fmu.setup)(self.c, fmi2False, 0.0, start, i32::from(stop.is_some()), stop.unwrap_or(0.0)) }, "fmi2SetupExperiment")
     }
@@ -189,6 +349,52 @@ impl Instance<'_> {
         assert_eq!(vrs.len(), values.len());
         check(unsafe { (self.fmu.set_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }, "fmi2SetInteger")
     }
+    pub fn get_booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), String> {
+        assert_eq!(vrs.len(), out.len());
+        let mut raw = vec![fmi2False; vrs.len()];
+        check(unsafe { (self.fmu.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) }, "fmi2GetBoolean")?;
+        for (o, r) in out.iter_mut().zip(raw) {
+            *o = r != fmi2False;
+        }
+        Ok(())
+    }
+    pub fn set_booleans(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), String> {
+        assert_eq!(vrs.len(), values.len());
+        let raw: Vec<fmi2Boolean> = values.iter().map(|&b| if b { fmi2True } else { fmi2False }).collect();
+        check(unsafe { (self.fmu.set_boolean)(self.c, vrs.as_ptr(), vrs.len(), raw.as_ptr()) }, "fmi2SetBoolean")
+    }
+    /// The value of one variable, through the getter of its type.
+    pub fn get(&mut self, v: &Variable) -> Result<Value, String> {
+        let what = |e: String| format!("{} {}: {e}", self.fmu.model_identifier, v.name);
+        match v.var_type {
+            VarType::Real => {
+                let mut x = [0.0];
+                self.get_reals(&[v.vr], &mut x).map_err(what)?;
+                Ok(Value::Real(x[0]))
+            }
+            VarType::Integer | VarType::Enumeration => {
+                let mut x = [0];
+                self.get_integers(&[v.vr], &mut x).map_err(what)?;
+                Ok(Value::Integer(x[0]))
+            }
+            VarType::Boolean => {
+                let mut x = [false];
+                self.get_booleans(&[v.vr], &mut x).map_err(what)?;
+                Ok(Value::Boolean(x[0]))
+            }
+            VarType::String => Err(what("String variables are not supported".into())),
+        }
+    }
+    /// Sets one variable; the value's type must be the variable's.
+    pub fn set(&mut self, v: &Variable, value: Value) -> Result<(), String> {
+        let what = |e: String| format!("{} {}: {e}", self.fmu.model_identifier, v.name);
+        match (v.var_type, value) {
+            (VarType::Real, Value::Real(x)) => self.set_reals(&[v.vr], &[x]).map_err(what),
+            (VarType::Integer | VarType::Enumeration, Value::Integer(x)) => self.set_integers(&[v.vr], &[x]).map_err(what),
+            (VarType::Boolean, Value::Boolean(x)) => self.set_booleans(&[v.vr], &[x]).map_err(what),
+            (t, value) => Err(what(format!("a {t:?} variable cannot take {value:?}"))),
+        }
+    }
     /// First-order input derivatives (the FMU ramps the input inside the step).
     pub fn set_input_rates(&mut self, vrs: &[u32], rates: &[f64]) -> Result<(), String> {
         let orders = vec![1; vrs.len()];
@@ -215,5 +421,65 @@ impl Instance<'_> {
 impl Drop for Instance<'_> {
     fn drop(&mut self) {
         unsafe { (self.fmu.free)(self.c) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn logger_text_undoubles_percent_signs() {
+        assert_eq!(message_text("clamped at 100%% of the range"), "clamped at 100% of the range");
+        assert_eq!(message_text("%%%%s"), "%%s");
+        assert_eq!(message_text("no percent"), "no percent");
+    }
+
+    const DESCRIPTION: &str = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{g}">
+  <CoSimulation modelIdentifier="M"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="1" causality="input"><Real start="2.5" unit="N.m"/></ScalarVariable>
+    <ScalarVariable name="v" valueReference="2" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="3" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="z" valueReference="4" causality="output"><Integer/></ScalarVariable>
+    <ScalarVariable name="w" valueReference="5" causality="output"><Boolean/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="6" causality="parameter" variability="fixed"><Integer start="3"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies="2"/>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5"/>
+    </Outputs>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn model_description_gives_types_causalities_and_direct_dependencies() {
+        let md = ModelDescription::parse(DESCRIPTION).unwrap();
+        assert_eq!(md.model_identifier, "M");
+        let by_name: HashMap<_, _> = md.variables.iter().map(|v| (v.name.as_str(), v)).collect();
+        assert_eq!(by_name["u"].var_type, VarType::Real);
+        assert_eq!(by_name["u"].unit.as_deref(), Some("N.m"));
+        assert_eq!(by_name["z"].var_type, VarType::Integer);
+        assert_eq!(by_name["w"].var_type, VarType::Boolean);
+        assert_eq!(by_name["k"].causality, Causality::Parameter);
+        assert_eq!(by_name["k"].variability, "fixed");
+        // y depends on v only; z on no input; w unstated (all inputs, by the standard).
+        assert_eq!(by_name["y"].input_dependencies, Some(vec!["v".to_string()]));
+        assert_eq!(by_name["z"].input_dependencies, Some(vec![]));
+        assert_eq!(by_name["w"].input_dependencies, None);
+    }
+
+    #[test]
+    fn values_parse_by_the_variables_type() {
+        let md = ModelDescription::parse(DESCRIPTION).unwrap();
+        let by_name: HashMap<_, _> = md.variables.iter().map(|v| (v.name.as_str(), v)).collect();
+        assert_eq!(by_name["u"].parse_value("1e-3"), Ok(Value::Real(1e-3)));
+        assert_eq!(by_name["k"].parse_value("2"), Ok(Value::Integer(2)));
+        assert_eq!(by_name["w"].parse_value("true"), Ok(Value::Boolean(true)));
+        assert!(by_name["k"].parse_value("2.5").is_err());
+        assert!(by_name["w"].parse_value("yes").is_err());
     }
 }
