@@ -8,10 +8,12 @@
 //! - `report`     recompute the paper's tables and figures with the FMU
 //! - `scenarios`  write the paper's torque events as FMI cross-check input files
 //! - `ssp`        the closed loop DrivelineClunk + EngineEcu as an SSP 1.0 archive
+//! - `cosim`      the co-simulation master: the closed loop through the FMI ABI, per anti-jerk mode
 
 mod bench;
 mod binaries;
 mod calibrate;
+mod cosim;
 mod fmu;
 mod glibc;
 mod importer;
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         "report" => report::run(rest),
         "scenarios" => scenario::write_input_files(rest),
         "ssp" => ssp::run(rest),
+        "cosim" => cosim::run(rest),
         "help" | "-h" | "--help" => {
             println!("{}", HELP);
             Ok(())
@@ -65,4 +68,6 @@ tasks:
   bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json
   report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md
   scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv
-  ssp         build both FMUs and write the closed loop as an SSP 1.0 archive target/fmu/DrivelineWithEcu.ssp";
+  ssp         build both FMUs and write the closed loop as an SSP 1.0 archive target/fmu/DrivelineWithEcu.ssp
+  cosim       run the closed loop through the FMI ABI (Jacobi or Gauss-Seidel) per anti-jerk mode, event and
+              shape; prints Q1-Q4, impacts, rise time, overshoot and settling (cargo xtask cosim --help)";
