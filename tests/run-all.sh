@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The project's one test command: system packages, the portable build tool chain, the FMU,
-# the Rust tests, then the FMU under fmpy, libcosim and ecos. Stops at the first failing stage.
+# the Rust tests, then the FMU under fmpy, libcosim and ecos (alone, and closed-loop with the
+# engine control unit from the SSP archive). Stops at the first failing stage.
 # Works on a fresh Debian machine as root; reruns skip what is already there.
 set -euo pipefail
 
@@ -81,6 +82,10 @@ cargo xtask toolchain
 
 stage "build the FMU (cargo xtask fmu)"
 cargo xtask fmu
+
+stage "the closed loop as SSP (cargo xtask ssp)"
+# DrivelineWithEcu.ssp, which the closed-loop tests run under libcosim, Ecos and cargo xtask cosim.
+cargo xtask ssp
 
 stage "Rust tests (cargo test --workspace --release)"
 cargo test --workspace --release
