@@ -107,6 +107,8 @@ pub struct Variable {
     pub causality: Causality,
     /// `fixed`, `tunable`, `discrete`, `continuous` or `constant`.
     pub variability: String,
+    /// The declared start value, as written.
+    pub start: Option<String>,
     pub unit: Option<String>,
     /// For outputs, the inputs they depend on directly (ModelStructure);
     /// `None` when the description does not say, which means all of them.
@@ -176,6 +178,7 @@ impl ModelDescription {
                 var_type,
                 causality,
                 variability: sv.attribute("variability").unwrap_or("continuous").to_string(),
+                start: typed.attribute("start").map(str::to_string),
                 unit: typed.attribute("unit").map(str::to_string),
                 input_dependencies: None,
             });
@@ -461,6 +464,7 @@ mod tests {
         assert_eq!(md.model_identifier, "M");
         let by_name: HashMap<_, _> = md.variables.iter().map(|v| (v.name.as_str(), v)).collect();
         assert_eq!(by_name["u"].var_type, VarType::Real);
+        assert_eq!(by_name["u"].start.as_deref(), Some("2.5"));
         assert_eq!(by_name["u"].unit.as_deref(), Some("N.m"));
         assert_eq!(by_name["z"].var_type, VarType::Integer);
         assert_eq!(by_name["w"].var_type, VarType::Boolean);

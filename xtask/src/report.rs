@@ -1,4 +1,5 @@
-//! `cargo xtask report`: the paper's Tables 1, 3, 4, 5 and Figures 7, 8, 10
+//! `cargo xtask report [paper|control]`: the control study (module `control`,
+//! `docs/control/README.md`), and the paper's Tables 1, 3, 4, 5 and Figures 7, 8, 10
 //! recomputed with the packaged FMU, next to the paper's values, in
 //! `docs/paper/README.md`; figure data in `docs/paper/data/*.csv`, drawn by
 //! `docs/paper/plot.py` into `docs/paper/*.png`.
@@ -25,6 +26,8 @@ use driveline_clunk::scenarios::{DRIVE_TORQUE, Event, Shape, TorqueEvent};
 use crate::fmu::{build, project_root};
 use crate::importer::Fmu;
 use crate::scenario::{self, LEAD_TIME, Trace};
+
+mod control;
 
 /// Communication step of every run: a final-drive contact pulse (~0.12 ms)
 /// spans a dozen samples.
@@ -264,10 +267,20 @@ fn write_file(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("writing {}: {e}", path.display()))
 }
 
+/// `cargo xtask report [paper|control]`: both reports unless one is named.
 pub fn run(args: &[String]) -> Result<(), String> {
-    if let Some(a) = args.first() {
-        return Err(format!("`report` takes no arguments, got `{a}`"));
+    match args {
+        [] => {
+            paper()?;
+            control::run()
+        }
+        [a] if a == "paper" => paper(),
+        [a] if a == "control" => control::run(),
+        _ => Err(format!("usage: cargo xtask report [paper|control], got `{}`", args.join(" "))),
     }
+}
+
+fn paper() -> Result<(), String> {
     let wall = Instant::now();
     let root = project_root();
     let out = root.join("docs/paper");
@@ -359,9 +372,20 @@ fn fmu_constants(fmu: &Fmu) -> Result<([f64; 3], f64), String> {
     Ok(([v[0], v[1], v[2]], v[3]))
 }
 
-/// Runs `docs/paper/plot.py` with the matplotlib of `target/report-venv`,
-/// creating it from `docs/paper/requirements.txt` when missing or stale.
+/// Runs `docs/paper/plot.py` with the matplotlib of the report venv.
 fn plot(root: &Path) -> Result<String, String> {
+    let python = report_python(root)?;
+    let status = Command::new(&python).arg(root.join("docs/paper/plot.py")).arg(root.join("docs/paper")).status();
+    match status {
+        Ok(s) if s.success() => Ok("docs/paper/fig7_tipin_B.png, fig8_tipout_B.png, fig10_backlash.png".into()),
+        Ok(s) => Err(format!("docs/paper/plot.py failed ({s})")),
+        Err(e) => Err(format!("could not run docs/paper/plot.py: {e}")),
+    }
+}
+
+/// The Python of `target/report-venv`, with the matplotlib pinned in
+/// `docs/paper/requirements.txt`; the venv is created when missing or stale.
+pub(crate) fn report_python(root: &Path) -> Result<std::path::PathBuf, String> {
     let venv = root.join("target/report-venv");
     let python = venv.join("bin/python");
     let requirements = root.join("docs/paper/requirements.txt");
@@ -381,8 +405,7 @@ fn plot(root: &Path) -> Result<String, String> {
         )?;
         std::fs::write(&stamp, &wanted).map_err(|e| e.to_string())?;
     }
-    run(Command::new(&python).arg(root.join("docs/paper/plot.py")).arg(root.join("docs/paper")), "docs/paper/plot.py")?;
-    Ok("docs/paper/fig7_tipin_B.png, fig8_tipout_B.png, fig10_backlash.png".into())
+    Ok(python)
 }
 
 fn markdown(

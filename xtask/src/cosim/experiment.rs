@@ -63,7 +63,7 @@ pub struct RunSpec {
 }
 
 /// Signals recorded at every communication point.
-pub const RECORDED: [(&str, &str); 11] = [
+pub const RECORDED: [(&str, &str); 12] = [
     (ECU, "engineTorque"),
     (ECU, "ecu.torqueRequest"),
     (ECU, "antiJerk.deltaTorque"),
@@ -75,6 +75,7 @@ pub const RECORDED: [(&str, &str); 11] = [
     (DRIVELINE, "clunk.Q3"),
     (DRIVELINE, "clunk.impacts"),
     (DRIVELINE, "lash.finalDrive.contact"),
+    (DRIVELINE, "lash.finalDrive.displacement"),
 ];
 /// Read once at the end.
 const FINAL: [&str; 5] = ["clunk.Q1", "clunk.Q2", "clunk.Q3", "clunk.Q4", "clunk.impacts"];
@@ -141,6 +142,24 @@ pub const Q4_LABELS: [&str; 5] = ["0", "S(1)", "S(m)", "D(1)", "D(m)"];
 impl Outcome {
     pub fn q4_label(&self) -> &'static str {
         Q4_LABELS.get(self.q4 as usize).copied().unwrap_or("?")
+    }
+
+    /// The impact whose pulse set Q3: when (the first communication point
+    /// after its closing, from the demand change) [s] and on which flank
+    /// (+1 drive, −1 coast; from the contact state there, or the side of the
+    /// lash the gear sits on when the pulse has already ended).
+    pub fn q3_impact(&self) -> Option<(f64, i32)> {
+        let q3 = self.trace.column(DRIVELINE, "clunk.Q3");
+        let k = q3.iter().position(|&v| v > 0.0 && (v - self.q3).abs() <= 1e-12 * self.q3)?;
+        let contact = self.trace.column(DRIVELINE, "lash.finalDrive.contact")[k];
+        let flank = if contact != 0.0 {
+            contact.signum() as i32
+        } else if self.trace.column(DRIVELINE, "lash.finalDrive.displacement")[k] > 0.0 {
+            1
+        } else {
+            -1
+        };
+        Some((self.trace.time[k] - self.spec.demand.start, flank))
     }
 }
 

@@ -9,8 +9,8 @@
 //!   value in the direction of the change, in N·m and in % of the change;
 //! - **settling time**: from the demand change until the signal stays
 //!   within ±10 % of its final value;
-//! - **decay rate**: of an oscillation, from a fit of the logarithm of its
-//!   successive peak amplitudes against their times.
+//! - **oscillation**: decay rate and frequency, from fits of the logarithm
+//!   of its successive peak amplitudes and of their times.
 
 /// Share of the demanded change that counts as risen.
 pub const RISE_FRACTION: f64 = 0.9;
@@ -97,11 +97,21 @@ pub fn settling_time(t: &[f64], x: &[f64], t_change: f64, final_value: f64, last
     }
 }
 
-/// Decay rate [1/s] of the oscillation of `x` about `mean` between `from`
-/// and `to`: least-squares slope of `-ln |peak|` against the peak times, over
-/// the local extrema of `x - mean` (refined by a parabola through the three
-/// samples around each). `None` with fewer than three extrema.
-pub fn decay_rate(t: &[f64], x: &[f64], mean: f64, from: f64, to: f64) -> Option<f64> {
+/// A decaying (or growing) oscillation fitted from its peaks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Oscillation {
+    /// [1/s]; negative when the oscillation grows.
+    pub decay_rate: f64,
+    /// [Hz].
+    pub frequency: f64,
+}
+
+/// The oscillation of `x` about `mean` between `from` and `to`, from its
+/// local extrema (each refined by a parabola through the three samples
+/// around it): the decay rate is the least-squares slope of `-ln |peak|`
+/// against the peak times, the frequency half the inverse of the
+/// least-squares spacing of successive extrema. `None` with fewer than three.
+pub fn oscillation(t: &[f64], x: &[f64], mean: f64, from: f64, to: f64) -> Option<Oscillation> {
     let idx: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= from && t[k] <= to).collect();
     let mut peaks = Vec::new();
     for w in idx.windows(3) {
@@ -123,11 +133,15 @@ pub fn decay_rate(t: &[f64], x: &[f64], mean: f64, from: f64, to: f64) -> Option
     if peaks.len() < 3 {
         return None;
     }
-    let n = peaks.len() as f64;
-    let (st, sy) = peaks.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
-    let (mt, my) = (st / n, sy / n);
-    let (sxy, sxx) = peaks.iter().fold((0.0, 0.0), |(a, b), p| (a + (p.0 - mt) * (p.1 - my), b + (p.0 - mt).powi(2)));
-    Some(-sxy / sxx)
+    let slope = |points: &[(f64, f64)]| {
+        let n = points.len() as f64;
+        let (sx, sy) = points.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+        let (mx, my) = (sx / n, sy / n);
+        let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), p| (a + (p.0 - mx) * (p.1 - my), b + (p.0 - mx).powi(2)));
+        sxy / sxx
+    };
+    let spacing: Vec<(f64, f64)> = peaks.iter().enumerate().map(|(i, p)| (i as f64, p.0)).collect();
+    Some(Oscillation { decay_rate: -slope(&peaks), frequency: 0.5 / slope(&spacing) })
 }
 
 #[cfg(test)]
@@ -208,16 +222,22 @@ mod tests {
     }
 
     #[test]
-    fn decay_rate_of_a_damped_sinusoid() {
+    fn decay_rate_and_frequency_of_a_damped_sinusoid() {
         let t = grid(1e-3, 1.0);
         for sigma in [-1.0, 0.0, 2.36, 9.95] {
-            let x: Vec<f64> = t.iter().map(|&ti| 7.0 + 3.0 * (-sigma * ti).exp() * (47.12 * ti + 0.3).sin()).collect();
-            let r = decay_rate(&t, &x, 7.0, 0.05, 0.8).unwrap();
-            // The parabola through 1 ms samples finds each peak of a 7.5 Hz
-            // wave within 1e-4 of its height; the fit over 12 peaks is
-            // better than 0.05 1/s.
-            assert!((r - sigma).abs() < 0.05, "{r} vs {sigma}");
+            for f in [7.5, 8.5] {
+                let w = 2.0 * std::f64::consts::PI * f;
+                let x: Vec<f64> = t.iter().map(|&ti| 7.0 + 3.0 * (-sigma * ti).exp() * (w * ti + 0.3).sin()).collect();
+                let o = oscillation(&t, &x, 7.0, 0.05, 0.8).unwrap();
+                // The parabola through 1 ms samples finds each peak of a
+                // 7.5-8.5 Hz wave within 1e-4 of its height and 0.1 ms of its
+                // time; the fits over 11-13 extrema are better than 0.05 1/s
+                // and 0.01 Hz. (A damped wave's extrema are evenly spaced, a
+                // half period apart, whatever its decay.)
+                assert!((o.decay_rate - sigma).abs() < 0.05, "{o:?} vs {sigma}");
+                assert!((o.frequency - f).abs() < 0.01, "{o:?} vs {f}");
+            }
         }
-        assert_eq!(decay_rate(&t, &vec![1.0; t.len()], 1.0, 0.0, 1.0), None);
+        assert_eq!(oscillation(&t, &vec![1.0; t.len()], 1.0, 0.0, 1.0), None);
     }
 }
