@@ -80,9 +80,11 @@ def test_the_archive_is_valid_ssp_1_0(ssp_path):
     assert system_connections == [{"startConnector": demand, "endElement": "ecu", "endConnector": demand}]
 
 
-def rust_master(ssp_path: Path, coupling: str, event: str, shape: str, mode: str, out: Path) -> dict:
+def rust_master(
+    ssp_path: Path, coupling: str, event: str, shape: str, mode: str, out: Path, ssd: str = "SystemStructure.ssd"
+) -> dict:
     """`cargo xtask cosim` on the archive; its trace read back."""
-    command = ["cargo", "xtask", "cosim", "--ssp", str(ssp_path), "--coupling", coupling, "--step", str(STEP)]
+    command = ["cargo", "xtask", "cosim", "--ssp", str(ssp_path), "--ssd", ssd, "--coupling", coupling, "--step", str(STEP)]
     command += ["--stop", str(STOP_TIME), "--mode", mode, "--event", event, "--shape", shape, "--csv", str(out)]
     completed = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, timeout=600, check=False)
     assert completed.returncode == 0, f"cargo xtask cosim failed:\n{completed.stdout}\n{completed.stderr}"
@@ -153,3 +155,12 @@ def test_the_comparison_tells_the_couplings_apart(ssp_path, rust_runs, tmp_path)
     jacobi = rust_runs[case]
     difference = max(abs(a - b) for a, b in zip(gauss_seidel["speed_engine_rpm"], jacobi["speed_engine_rpm"], strict=True))
     assert difference > 100 * AGREEMENT * max(jacobi["speed_engine_rpm"])
+
+
+def test_the_wired_system_input_drives_the_same_run(ssp_path, rust_runs, tmp_path):
+    # WithDriverInput.ssd routes the demand through the system connector's
+    # connection; the default SSD leaves it to the ECU's input of that name.
+    # The same input reaches the same connector: the runs are identical.
+    case = ("tipin", "A", "both")
+    wired = rust_master(ssp_path, "jacobi", *case, tmp_path / "wired.csv", ssd="WithDriverInput.ssd")
+    assert wired == rust_runs[case]

@@ -24,6 +24,10 @@ use options::{EVENT_START, Options};
 use system::LoadedSystem;
 
 pub fn run(args: &[String]) -> Result<(), String> {
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        println!("{}", options::USAGE);
+        return Ok(());
+    }
     let o = Options::parse(args)?;
     let ssp_path = match &o.ssp {
         Some(p) => p.clone(),

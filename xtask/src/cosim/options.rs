@@ -156,7 +156,6 @@ impl Options {
                 }
                 "--stop" => o.stop = seconds(flag, value()?)?,
                 "--csv" => o.csv = Some(PathBuf::from(value()?)),
-                "-h" | "--help" => return Err(USAGE.into()),
                 other => return Err(format!("unknown option {other}\n\n{USAGE}")),
             }
         }
