@@ -125,7 +125,6 @@ pub struct Results {
     pub shaping: Vec<((f64, f64), Outcome)>,
     /// The ECU's parameters as its FMU declares them: name, start, unit.
     pub calibration: Vec<(String, String, String)>,
-    pub wall: f64,
 }
 
 /// The ECU FMU's parameters with their declared (default) values.
@@ -296,14 +295,13 @@ pub fn run() -> Result<(), String> {
     }
 
     let calibration = calibration(&system)?;
-    let results = Results { modes, surge_off, surge_default, delay_sweep, gain_sweep, variants, shaping, calibration, wall: 0.0 };
+    let results = Results { modes, surge_off, surge_default, delay_sweep, gain_sweep, variants, shaping, calibration };
     write_data(&data, &results, &traces)?;
     let plotting = plot(&root);
     let runs = runner.runs;
-    let results = Results { wall: wall.elapsed().as_secs_f64(), ..results };
     let md = text::markdown(&results, runs, &plotting);
     write_file(&out.join("README.md"), &md)?;
-    println!("wrote {} ({runs} closed-loop runs, {:.1} s)", out.join("README.md").display(), results.wall);
+    println!("wrote {} ({runs} closed-loop runs, {:.1} s)", out.join("README.md").display(), wall.elapsed().as_secs_f64());
     match &plotting {
         Ok(msg) => println!("plots: {msg}"),
         Err(why) => println!("plots: SKIPPED — {why}"),
