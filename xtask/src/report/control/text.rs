@@ -612,8 +612,8 @@ fn variants_section(s: &mut String, r: &Results) {
     let surge = |i: usize| sigma(&r.variants.get(i).and_then(|v| v.1));
     let _ = writeln!(
         s,
-        "- **ECU task 1 ms instead of 10 ms**: the task sees the demand change up to 9 ms sooner, so the rise time drops \
-         from {} to {} ms in every mode; the loop loses 4.5 ms of hold, so the surge decays at {} instead of {} 1/s and \
+        "- **ECU task 1 ms instead of 10 ms**: the task sees the demand change up to 9 ms sooner, so with the functions \
+         off the rise time drops from {} to {} ms (the shaped modes gain less: their ramps take the time); the loop loses 4.5 ms of hold, so the surge decays at {} instead of {} 1/s and \
          damping settles the tip-in in {} instead of {} ms. The clunk metrics barely move: they are set by the lash \
          traverse and the first swing.\n\
          - **Coupling and step**: with 1 ms steps Jacobi and Gauss–Seidel differ by 1 ms of loop delay and little \
