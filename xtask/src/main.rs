@@ -7,16 +7,20 @@
 //! - `bench`      time the FMU through its C ABI against baselines
 //! - `report`     recompute the paper's tables and figures with the FMU
 //! - `scenarios`  write the paper's torque events as FMI cross-check input files
+//! - `ssp`        the closed loop DrivelineClunk + EngineEcu as an SSP 1.0 archive
+//! - `cosim`      the co-simulation master: the closed loop through the FMI ABI, per anti-jerk mode
 
 mod bench;
 mod binaries;
 mod calibrate;
+mod cosim;
 mod fmu;
 mod glibc;
 mod importer;
 mod platform;
 mod report;
 mod scenario;
+mod ssp;
 mod tipin;
 mod toolchain;
 
@@ -36,6 +40,8 @@ fn main() -> ExitCode {
         "bench" => bench::run(rest),
         "report" => report::run(rest),
         "scenarios" => scenario::write_input_files(rest),
+        "ssp" => ssp::run(rest),
+        "cosim" => cosim::run(rest),
         "help" | "-h" | "--help" => {
             println!("{}", HELP);
             Ok(())
@@ -61,4 +67,7 @@ tasks:
   calibrate   fit the default inertias and stiffnesses to the paper's Table 1
   bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json
   report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md
-  scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv";
+  scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv
+  ssp         build both FMUs and write the closed loop as an SSP 1.0 archive target/fmu/DrivelineWithEcu.ssp
+  cosim       run the closed loop through the FMI ABI (Jacobi or Gauss-Seidel) per anti-jerk mode, event and
+              shape; prints Q1-Q4, impacts, rise time, overshoot and settling (cargo xtask cosim --help)";
