@@ -3,7 +3,7 @@
 //! one binary per target (see `platform` for the folders).
 //!
 //! Each FMU's model description and documentation page come from its own
-//! crate (its `fmu_files` example), so this task links no model's exports.
+//! crate (its `<lib>_files` example), so this task links no model's exports.
 //! The archives are reproducible: fixed entry order, fixed timestamps
 //! (1980-01-01, the zip epoch) and fixed permissions.
 
@@ -63,15 +63,16 @@ fn generated_files(fmu: &FmuCrate) -> Result<(Vec<u8>, Vec<u8>), String> {
     let root = project_root();
     let dir = root.join("target/fmu/generated").join(fmu.model_identifier);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let example = format!("{}_files", fmu.lib_name);
     let status = Command::new(cargo)
         .current_dir(&root)
         // In release, as this task itself is built: the dependencies are built once.
-        .args(["run", "--release", "--quiet", "--package", fmu.package, "--example", "fmu_files", "--"])
+        .args(["run", "--release", "--quiet", "--package", fmu.package, "--example", &example, "--"])
         .arg(&dir)
         .status()
-        .map_err(|e| format!("running the fmu_files example of {}: {e}", fmu.package))?;
+        .map_err(|e| format!("running the {example} example of {}: {e}", fmu.package))?;
     if !status.success() {
-        return Err(format!("the fmu_files example of {} failed", fmu.package));
+        return Err(format!("the {example} example of {} failed", fmu.package));
     }
     let read = |name: &str| std::fs::read(dir.join(name)).map_err(|e| format!("reading {name} of {}: {e}", fmu.model_identifier));
     Ok((read("modelDescription.xml")?, read("documentation/index.html")?))

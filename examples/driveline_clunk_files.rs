@@ -3,7 +3,7 @@
 //! packages them).
 
 fn main() -> std::io::Result<()> {
-    let dir = std::path::PathBuf::from(std::env::args().nth(1).expect("usage: fmu_files DIR"));
+    let dir = std::path::PathBuf::from(std::env::args().nth(1).expect("usage: driveline_clunk_files DIR"));
     std::fs::create_dir_all(dir.join("documentation"))?;
     std::fs::write(dir.join("modelDescription.xml"), driveline_clunk::fmu::model_description_xml())?;
     std::fs::write(dir.join("documentation/index.html"), driveline_clunk::fmu::documentation_html())

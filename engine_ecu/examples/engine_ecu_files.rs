@@ -2,7 +2,7 @@
 //! into the directory given (`cargo xtask fmu` packages them).
 
 fn main() -> std::io::Result<()> {
-    let dir = std::path::PathBuf::from(std::env::args().nth(1).expect("usage: fmu_files DIR"));
+    let dir = std::path::PathBuf::from(std::env::args().nth(1).expect("usage: engine_ecu_files DIR"));
     std::fs::create_dir_all(dir.join("documentation"))?;
     std::fs::write(dir.join("modelDescription.xml"), engine_ecu::fmu::model_description_xml())?;
     std::fs::write(dir.join("documentation/index.html"), engine_ecu::fmu::documentation_html())
