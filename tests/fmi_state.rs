@@ -355,6 +355,8 @@ const LENGTH_AT: std::ops::Range<usize> = 24..32;
 /// The payload starts with the interface (one byte), then the instance state.
 const INSTANCE_STATE_AT: std::ops::Range<usize> = 33..41;
 
+/// Written out here rather than taken from the FMI layer: bytes resealed with
+/// it and accepted show that the layer's checksum is the documented FNV-1a.
 fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3))
 }

@@ -3,19 +3,14 @@
 //! so the GUID changes exactly when a model description written by an older
 //! build would no longer fit.
 
-fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
-    let mut h = seed;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+use crate::fnv::{OFFSET_BASIS, fnv1a};
 
 /// The GUID of these bytes, in the registry format `{8-4-4-4-12}`.
 pub fn guid_of(bytes: &[u8]) -> String {
-    let a = fnv1a(0xcbf2_9ce4_8422_2325, bytes);
-    let b = fnv1a(0x8422_2325_cbf2_9ce4, bytes);
+    // The second half from the offset basis with its halves swapped: an
+    // independent hash of the same bytes.
+    let a = fnv1a(OFFSET_BASIS, bytes);
+    let b = fnv1a(OFFSET_BASIS.rotate_left(32), bytes);
     format!("{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}", a >> 32, (a >> 16) & 0xffff, a & 0xffff, b >> 48, b & 0xffff_ffff_ffff)
 }
 

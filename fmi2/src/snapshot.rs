@@ -7,6 +7,7 @@
 //! The layout hash covers the variable table's parameters, so bytes from a
 //! build with another parameter layout are rejected rather than misread.
 
+use crate::fnv::{OFFSET_BASIS, fnv1a};
 use crate::instance::{Instance, Interface, State};
 use crate::model::Model;
 use crate::variables::{Access, MAX_INPUTS};
@@ -107,7 +108,7 @@ impl<M: Model> Snapshot<M> {
         out.u64(layout_hash::<M>());
         out.u64(payload.len() as u64);
         out.0.extend_from_slice(&payload);
-        let sum = fnv1a(&out.0);
+        let sum = fnv1a(OFFSET_BASIS, &out.0);
         out.u64(sum);
         out.0
     }
@@ -122,7 +123,7 @@ impl<M: Model> Snapshot<M> {
             return Err(format!("serialized state does not start with this FMU's marker: not a {name} state"));
         }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
-        if fnv1a(body) != u64::from_le_bytes(sum.try_into().expect("8 bytes")) {
+        if fnv1a(OFFSET_BASIS, body) != u64::from_le_bytes(sum.try_into().expect("8 bytes")) {
             return Err("serialized state checksum mismatch: the bytes are truncated or corrupted".into());
         }
         let mut header = Reader::new(&body[8..HEADER]);
@@ -222,15 +223,6 @@ fn check_inputs<M: Model>(inputs: &[f64; MAX_INPUTS], rates: &[f64; MAX_INPUTS])
     Ok(())
 }
 
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
 /// Hash of the names and order of the serialised parameters and inputs.
 fn layout_hash<M: Model>() -> u64 {
     let mut s = format!("inputs={MAX_INPUTS};");
@@ -240,7 +232,7 @@ fn layout_hash<M: Model>() -> u64 {
             s.push(';');
         }
     }
-    fnv1a(s.as_bytes())
+    fnv1a(OFFSET_BASIS, s.as_bytes())
 }
 
 /// Appends little-endian values.

@@ -6,6 +6,7 @@ use super::*;
 use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
 use crate::model::layout::LASH_ELEMENTS;
 use crate::scenarios::{Event, Shape, TorqueEvent};
+use clunk_fmi2::fnv;
 
 /// The xtask scenarios' timing: the event at 0.1 s, 0.5 s after it, 1 ms
 /// communication steps, the clunk window from the event on.
@@ -29,17 +30,15 @@ fn run(params: &Params, event: &TorqueEvent, mut each_step: impl FnMut(&Simulati
     sim
 }
 
-/// FNV-1a over 64-bit words.
+/// FNV-1a over 64-bit words (little-endian bytes).
 struct Fingerprint(u64);
 
 impl Fingerprint {
     fn new() -> Self {
-        Fingerprint(0xcbf2_9ce4_8422_2325)
+        Fingerprint(fnv::OFFSET_BASIS)
     }
     fn word(&mut self, w: u64) {
-        for b in w.to_le_bytes() {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
+        self.0 = fnv::fnv1a(self.0, &w.to_le_bytes());
     }
     fn real(&mut self, x: f64) {
         self.word(x.to_bits());
