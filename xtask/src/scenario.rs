@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
 
-use crate::importer::Fmu;
+use crate::importer::{Fmu, Instance};
 
 /// Time before the torque event, so the quasi-static start is visible [s].
 pub const LEAD_TIME: f64 = 0.1;
@@ -97,23 +97,48 @@ impl Trace {
     }
 }
 
+/// A parameter set by name before initialisation.
+#[derive(Clone, Copy, Debug)]
+pub enum Setting<'a> {
+    Real(&'a str, f64),
+    Integer(&'a str, i32),
+}
+
+/// An instance of `fmu` set up as a master sets one up for `event`: the
+/// experiment from 0 to `stop`, the `settings`, and the event's initial
+/// engine torque during initialisation.
+pub fn initialised<'f>(fmu: &'f Fmu, event: &TorqueEvent, stop: f64, settings: &[Setting]) -> Result<Instance<'f>, String> {
+    let mut inst = fmu.instantiate(&event.name(), false)?;
+    inst.setup(0.0, Some(stop))?;
+    for setting in settings {
+        match *setting {
+            Setting::Real(name, v) => inst.set_reals(&[fmu.vr(name)?], &[v])?,
+            Setting::Integer(name, v) => inst.set_integers(&[fmu.vr(name)?], &[v])?,
+        }
+    }
+    inst.enter_initialization()?;
+    inst.set_reals(&[fmu.vr("engineTorque")?], &[event.torque(0.0).0])?;
+    inst.exit_initialization()?;
+    Ok(inst)
+}
+
+/// Sets `engineTorque` (value reference `torque_vr`) and its rate for the next
+/// communication step, `(torque, rate)` as `TorqueEvent::torque` gives them at
+/// the step's start: the FMU ramps the torque inside the step.
+pub fn set_engine_torque(inst: &mut Instance, torque_vr: u32, (torque, rate): (f64, f64)) -> Result<(), String> {
+    inst.set_reals(&[torque_vr], &[torque])?;
+    inst.set_input_rates(&[torque_vr], &[rate])
+}
+
 /// Simulates `event` (starting at `LEAD_TIME`) with communication step `dt`;
 /// parameters are set by name before initialisation.
 pub fn run(fmu: &Fmu, event: &TorqueEvent, dt: f64, reals: &[(&str, f64)], ints: &[(&str, i32)]) -> Result<Trace, String> {
     let stop = LEAD_TIME + AFTER_EVENT;
-    let mut inst = fmu.instantiate("scenario", false)?;
-    inst.setup(0.0, Some(stop))?;
-    inst.set_reals(&[fmu.vr("clunk.windowStart")?], &[event.start])?;
-    for (name, v) in reals {
-        inst.set_reals(&[fmu.vr(name)?], &[*v])?;
-    }
-    for (name, v) in ints {
-        inst.set_integers(&[fmu.vr(name)?], &[*v])?;
-    }
+    let mut settings = vec![Setting::Real("clunk.windowStart", event.start)];
+    settings.extend(reals.iter().map(|&(name, v)| Setting::Real(name, v)));
+    settings.extend(ints.iter().map(|&(name, v)| Setting::Integer(name, v)));
+    let mut inst = initialised(fmu, event, stop, &settings)?;
     let torque_vr = fmu.vr("engineTorque")?;
-    inst.enter_initialization()?;
-    inst.set_reals(&[torque_vr], &[event.torque(0.0).0])?;
-    inst.exit_initialization()?;
 
     let real_vrs: Vec<u32> = RECORDED.iter().map(|n| fmu.vr(n)).collect::<Result<_, _>>()?;
     let int_vrs: Vec<u32> = RECORDED_INT.iter().map(|n| fmu.vr(n)).collect::<Result<_, _>>()?;
@@ -126,7 +151,7 @@ pub fn run(fmu: &Fmu, event: &TorqueEvent, dt: f64, reals: &[(&str, f64)], ints:
     };
     let mut reals_now = vec![0.0; real_vrs.len()];
     let mut ints_now = vec![0; int_vrs.len()];
-    let mut record = |inst: &mut crate::importer::Instance, t: f64, trace: &mut Trace| -> Result<(), String> {
+    let mut record = |inst: &mut Instance, t: f64, trace: &mut Trace| -> Result<(), String> {
         inst.get_reals(&real_vrs, &mut reals_now)?;
         inst.get_integers(&int_vrs, &mut ints_now)?;
         trace.time.push(t);
@@ -141,10 +166,9 @@ pub fn run(fmu: &Fmu, event: &TorqueEvent, dt: f64, reals: &[(&str, f64)], ints:
     record(&mut inst, 0.0, &mut trace)?;
     for k in 0..steps {
         let t = k as f64 * dt;
-        let (torque, rate) = event.torque(t);
+        let torque = event.torque(t);
         let start = Instant::now();
-        inst.set_reals(&[torque_vr], &[torque])?;
-        inst.set_input_rates(&[torque_vr], &[rate])?;
+        set_engine_torque(&mut inst, torque_vr, torque)?;
         inst.do_step(t, dt)?;
         trace.stepping += start.elapsed();
         record(&mut inst, t + dt, &mut trace)?;
