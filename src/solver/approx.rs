@@ -1,7 +1,8 @@
 //! Short-latency base-2 logarithm and exponential for the step-size
 //! controller. The controller's factor needs three significant digits, not
-//! sixteen, and its computation lies on every step's path: libm's `ln` and
-//! `exp` were a tenth of a run's time. Each function splits off the binary
+//! sixteen, and its computation lies on every step's path, where libm's
+//! full-precision `ln` and `exp` would spend their latency on digits nobody
+//! uses. Each function splits off the binary
 //! exponent and corrects the linear interpolation between powers of two by a
 //! cubic whose two coefficients were fitted for the least maximum error on the
 //! mantissa interval [0, 1): the corrections vanish at both ends, so both

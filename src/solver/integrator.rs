@@ -215,12 +215,11 @@ impl<const N: usize> Integrator<N> {
     /// is still being evaluated; components with an absolute tolerance use its
     /// reciprocal, computed once per call. The loops are shaped so that the four
     /// sums stay in registers: summed as `sums[i % 4]` in one rolled loop they
-    /// lived in memory, and reading four scalar stores back as vectors stalled
-    /// every step (the tip-in 6 % slower). `a > b` rather than `f64::max` (one
-    /// instruction, not five): for a NaN end state the weight becomes NaN and
-    /// the step is rejected, where `max` would have skipped the NaN; an infinite
-    /// one gives the same zero weight as before and is caught, as before, by the
-    /// finiteness check after the step.
+    /// would live in memory, and reading four scalar stores back as vectors
+    /// stalls every step. `a > b` rather than `f64::max` (one instruction, not
+    /// five): for a NaN end state the weight becomes NaN and the step is
+    /// rejected, where `max` would skip the NaN; an infinite one gives a zero
+    /// weight either way and is caught by the finiteness check after the step.
     #[inline(always)]
     fn error_mean_square(y0: &[f64; N], y1: &[f64; N], e: &[f64; N], atol: &[f64; N], rtol: &[f64; N], inv_atol: &[f64; N]) -> f64 {
         let scaled = |i: usize| {
