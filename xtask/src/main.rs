@@ -4,7 +4,7 @@
 //! - `toolchain`  install the portable Linux build's tool chain (cargo-zigbuild, zig)
 //! - `tipin`      the main job: build the FMU, simulate the paper's tip-in B through the FMI ABI
 //! - `calibrate`  fit the default inertias and stiffnesses to the paper's Table 1
-//! - `bench`      time the FMU through its C ABI against baselines
+//! - `bench`      time the FMU through its C ABI against baselines, and Model Exchange under fmpy
 //! - `report`     recompute the paper's tables and figures with the FMU
 //! - `scenarios`  write the paper's torque events as FMI cross-check input files
 
@@ -59,6 +59,8 @@ tasks:
   toolchain   install cargo-zigbuild and zig, which link the Linux binary for glibc 2.17 and newer
   tipin       build the FMU and simulate the paper's tip-in (torque B) through the FMI ABI
   calibrate   fit the default inertias and stiffnesses to the paper's Table 1
-  bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json
+  bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines, and as Model Exchange
+              under fmpy (with .venv) against Co-Simulation; writes target/bench/bench.json
+              [--reps N] repetitions (default 7), [--no-fmpy] without the fmpy runs
   report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md
   scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv";
