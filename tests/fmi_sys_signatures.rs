@@ -261,18 +261,21 @@ fn instantiate_accepts_the_standard_callback_struct() {
     unsafe { fmu::fmi2FreeInstance(c) };
 }
 
+/// Our struct and the standard's have the same size, alignment and field offsets.
+macro_rules! assert_same_layout {
+    ($ours:ty, $std:ty; $($field:ident),+ $(,)?) => {{
+        use std::mem::{align_of, offset_of, size_of};
+        assert_eq!(size_of::<$ours>(), size_of::<$std>(), "size of {}", stringify!($std));
+        assert_eq!(align_of::<$ours>(), align_of::<$std>(), "alignment of {}", stringify!($std));
+        $(assert_eq!(offset_of!($ours, $field), offset_of!($std, $field), "offset of {}", stringify!($field));)+
+    }};
+}
+
 #[test]
 fn callback_struct_has_the_standard_layout() {
-    use std::mem::{align_of, offset_of, size_of};
     type Ours = ours::fmi2CallbackFunctions;
     type Std = std_fmi2::fmi2CallbackFunctions;
-    assert_eq!(size_of::<Ours>(), size_of::<Std>());
-    assert_eq!(align_of::<Ours>(), align_of::<Std>());
-    assert_eq!(offset_of!(Ours, logger), offset_of!(Std, logger));
-    assert_eq!(offset_of!(Ours, allocateMemory), offset_of!(Std, allocateMemory));
-    assert_eq!(offset_of!(Ours, freeMemory), offset_of!(Std, freeMemory));
-    assert_eq!(offset_of!(Ours, stepFinished), offset_of!(Std, stepFinished));
-    assert_eq!(offset_of!(Ours, componentEnvironment), offset_of!(Std, componentEnvironment));
+    assert_same_layout!(Ours, Std; logger, allocateMemory, freeMemory, stepFinished, componentEnvironment);
 
     let converted = callbacks_from_ours(Ours {
         logger: None,
@@ -286,17 +289,16 @@ fn callback_struct_has_the_standard_layout() {
 
 #[test]
 fn event_info_struct_has_the_standard_layout() {
-    use std::mem::{align_of, offset_of, size_of};
     type Ours = ours::fmi2EventInfo;
     type Std = std_fmi2::fmi2EventInfo;
-    assert_eq!(size_of::<Ours>(), size_of::<Std>());
-    assert_eq!(align_of::<Ours>(), align_of::<Std>());
-    assert_eq!(offset_of!(Ours, newDiscreteStatesNeeded), offset_of!(Std, newDiscreteStatesNeeded));
-    assert_eq!(offset_of!(Ours, terminateSimulation), offset_of!(Std, terminateSimulation));
-    assert_eq!(offset_of!(Ours, nominalsOfContinuousStatesChanged), offset_of!(Std, nominalsOfContinuousStatesChanged));
-    assert_eq!(offset_of!(Ours, valuesOfContinuousStatesChanged), offset_of!(Std, valuesOfContinuousStatesChanged));
-    assert_eq!(offset_of!(Ours, nextEventTimeDefined), offset_of!(Std, nextEventTimeDefined));
-    assert_eq!(offset_of!(Ours, nextEventTime), offset_of!(Std, nextEventTime));
+    assert_same_layout!(Ours, Std;
+        newDiscreteStatesNeeded,
+        terminateSimulation,
+        nominalsOfContinuousStatesChanged,
+        valuesOfContinuousStatesChanged,
+        nextEventTimeDefined,
+        nextEventTime,
+    );
 
     let converted = event_info_from_ours(Ours {
         newDiscreteStatesNeeded: 1,

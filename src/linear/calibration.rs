@@ -73,36 +73,32 @@ pub const FREE: [Free; N_FREE] = [
     free("drive_shaft_stiffness", "N·m/rad", 5.0e3, 5.0e4),
 ];
 
+/// The fields of `p` that `FREE` names, in its order: one list for reading
+/// and writing them.
+macro_rules! free_fields {
+    ($p:expr) => {
+        [
+            $p.inertia_engine,
+            $p.inertia_clutch_hub,
+            $p.inertia_input_shaft,
+            $p.inertia_output_shaft_a,
+            $p.inertia_output_shaft_b,
+            $p.inertia_differential,
+            $p.input_spline_stiffness,
+            $p.gear3_stiffness,
+            $p.output_shaft_stiffness,
+            $p.final_drive_stiffness,
+            $p.drive_shaft_stiffness,
+        ]
+    };
+}
+
 fn get_free(p: &Params) -> [f64; N_FREE] {
-    [
-        p.inertia_engine,
-        p.inertia_clutch_hub,
-        p.inertia_input_shaft,
-        p.inertia_output_shaft_a,
-        p.inertia_output_shaft_b,
-        p.inertia_differential,
-        p.input_spline_stiffness,
-        p.gear3_stiffness,
-        p.output_shaft_stiffness,
-        p.final_drive_stiffness,
-        p.drive_shaft_stiffness,
-    ]
+    free_fields!(p)
 }
 
 fn set_free(p: &mut Params, x: &[f64; N_FREE]) {
-    [
-        p.inertia_engine,
-        p.inertia_clutch_hub,
-        p.inertia_input_shaft,
-        p.inertia_output_shaft_a,
-        p.inertia_output_shaft_b,
-        p.inertia_differential,
-        p.input_spline_stiffness,
-        p.gear3_stiffness,
-        p.output_shaft_stiffness,
-        p.final_drive_stiffness,
-        p.drive_shaft_stiffness,
-    ] = *x;
+    free_fields!(p) = *x;
 }
 
 /// Modal assurance criterion `(a·b)² / (a·a)(b·b)`.
