@@ -63,7 +63,7 @@ fn fingerprint(params: &Params, event: Event) -> (u64, u64) {
     motion.word(modes.stage as u64);
     motion.word(match modes.friction {
         Friction::Stick => 0,
-        Friction::Slip { direction, .. } => 2 + direction as u64,
+        Friction::Slip { direction, .. } => (2 + i64::from(direction)) as u64,
     });
     let mut bookkeeping = Fingerprint::new();
     for n in sim.plant.impacts.count {
