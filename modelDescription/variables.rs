@@ -12,7 +12,7 @@ pub use clunk_fmi2::variables::{Access, Causality, Dependencies, VarType, Variab
 
 use super::{Derived, DrivelineFmu, ENGINE_TORQUE, ROAD_DRAG};
 use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
-use crate::model::params::{ContactModel, DampingModel, Method, Params};
+use crate::model::params::{ContactModel, DampingModel, Method, ParameterSet, Params};
 use crate::simulation::Observation;
 
 pub type V = Variable<DrivelineFmu>;
@@ -368,6 +368,24 @@ pub static VARIABLES: &[V] = &[
     calculated!(313, "modal.f4", "Hz", "4th elastic natural frequency", |d, p| d.modal_frequencies_hz[3]),
     calculated!(314, "modal.f5", "Hz", "5th elastic natural frequency", |d, p| d.modal_frequencies_hz[4]),
     calculated!(315, "modal.f6", "Hz", "6th elastic natural frequency", |d, p| d.modal_frequencies_hz[5]),
+    // --- the named parameter set: first among the parameters, so that a restored FMU
+    // state applies the set before the individual values saved with it -------------------
+    V {
+        name: "parameterSet",
+        vr: 1103,
+        causality: P,
+        variability: FIXED,
+        unit: "",
+        min: Some(0.0),
+        max: Some(1.0),
+        description: "Named parameter set: 0 calibrated defaults (Table 1), 1 paper transients (also fitted to the clunk metrics of the paper's Tables 3 and 4). Setting it replaces the set's fitted values (final-drive stiffness and backlash, 3rd-gear backlash, both spline lashes, clutch.k11, k12, H1, H2, the three transaxle drags, damping.contactRatio): set it before individual values. Start values are the defaults'",
+        access: Access::IntParam {
+            get: |p: &Params| p.parameter_set as i32,
+            set: |p: &mut Params, v: i32| ParameterSet::from_index(v).unwrap_or(ParameterSet::Calibrated).apply(p),
+        },
+        dependencies: Dependencies::Unstated,
+        derivative_of: None,
+    },
     // --- parameters: inertias ---------------------------------------------------------
     real_param!(1000, "inertia.engine", inertia_engine, FIXED, "kg.m2", Some(1e-4), Some(10.0), "Engine + flywheel inertia I_EF"),
     real_param!(1001, "inertia.clutchHub", inertia_clutch_hub, FIXED, "kg.m2", Some(1e-6), Some(1.0), "Clutch hub + driven disc inertia I_C"),
@@ -430,6 +448,8 @@ pub static VARIABLES: &[V] = &[
     real_param!(1054, "road.brakeTorque", brake_torque, TUNABLE, "N.m", POS, Some(1e4), "Brake torque at the wheels"),
     // --- damping and numerics --------------------------------------------------------------------
     real_param!(1060, "damping.ratio", damping_ratio, FIXED, "1", POS, Some(1.0), "Viscous damping ratio zeta (modal or per element)"),
+    real_param!(1064, "damping.contactRatio", contact_damping_ratio, FIXED, "1", POS, Some(1.0),
+        "Contact dampers on the four lashes on top of the damping model, acting only in contact: ratio of critical damping of each lash's two-body oscillator (0: none, the paper's model)"),
     real_param!(1061, "contact.sigma", smoothing_sigma, FIXED, "1", Some(1.0), Some(1e12),
         "Smoothed contact model only: sigma of (2/pi) atan(sigma x), x normalised by the element clearance"),
     real_param!(1062, "solver.tolerance", tolerance, FIXED, "1", Some(1e-12), Some(1e-2), "Relative error tolerance of the integrator"),
@@ -537,6 +557,21 @@ mod tests {
             };
             assert!(v.min.is_none_or(|m| value >= m) && v.max.is_none_or(|m| value <= m), "{} = {value}", v.name);
         }
+    }
+
+    #[test]
+    fn the_parameter_set_selector_applies_its_set_and_comes_before_the_values() {
+        let selector = VARIABLES.iter().position(|v| v.name == "parameterSet").expect("declared");
+        let Access::IntParam { get, set } = VARIABLES[selector].access else { panic!("an Integer parameter") };
+        let mut p = Params::default();
+        set(&mut p, 1);
+        assert_eq!((get(&p), &p), (1, &crate::model::parameter_sets::paper_transients()));
+        set(&mut p, 0);
+        assert_eq!((get(&p), &p), (0, &Params::default()));
+        // A restored FMU state sets the parameters in table order: the set
+        // first, then every value saved with it, an individual override included.
+        let first_value = VARIABLES.iter().position(|v| matches!(v.access, Access::RealParam { .. } | Access::BoolParam { .. })).expect("parameters");
+        assert!(selector < first_value);
     }
 
     #[test]

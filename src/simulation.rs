@@ -116,10 +116,11 @@ impl HybridSystem<N_STATES> for Plant {
 
 /// Largest step the explicit method takes: 97 % of its stability limit on the
 /// stiffest mode of the linearised driveline (every contact closed, the
-/// stiffest clutch stage), which has the modal damping ratio. The error
-/// controller would find that limit by itself, by overshooting it and
-/// rejecting the step about one time in twelve. Not set for element dampers,
-/// whose modes' damping is not the parameter's.
+/// stiffest clutch stage), which has the modal damping ratio, and up to the
+/// contact dampers' ratio more with them (the smallest limit over that range
+/// of damping ratios). The error controller would find that limit by itself,
+/// by overshooting it and rejecting the step about one time in twelve. Not set
+/// for element dampers, whose modes' damping is not the parameter's.
 fn stability_step_limit(params: &Params) -> f64 {
     if params.damping_model != DampingModel::ModalConstant {
         return f64::INFINITY;
@@ -127,7 +128,14 @@ fn stability_step_limit(params: &Params) -> f64 {
     let stiffest_clutch = params.clutch_k11.max(params.clutch_k12).max(params.clutch_k21).max(params.clutch_k22);
     let stiffest = Params { clutch_k21: stiffest_clutch, ..params.clone() };
     let omega_max = crate::linear::modes(&stiffest).omega[6];
-    let limit = 0.97 * params.solver_method.stability_radius(params.damping_ratio) / omega_max;
+    let method = params.solver_method;
+    let (zeta, extra) = (params.damping_ratio, params.contact_damping_ratio);
+    let radius = if extra > 0.0 {
+        (0..=16).map(|i| method.stability_radius(zeta + extra * f64::from(i) / 16.0)).fold(f64::INFINITY, f64::min)
+    } else {
+        method.stability_radius(zeta)
+    };
+    let limit = 0.97 * radius / omega_max;
     if limit.is_finite() && limit > 0.0 { limit } else { f64::INFINITY }
 }
 

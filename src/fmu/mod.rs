@@ -4,6 +4,7 @@
 //! the simulation, and how a simulation is written into an FMU state.
 
 mod model_exchange;
+pub mod parameter_values;
 mod state;
 #[path = "../../modelDescription/variables.rs"]
 pub mod variables;
@@ -46,7 +47,12 @@ boundary, clutch stick/slip). The contact modes and stick/slip are discrete stat
 the clunk metrics are updated at events and completed integrator steps. The smoothed contact model needs no events
 (its indicators stay at 1).</p>
 <p>Angles are in rad, lashes are <em>half</em> the total free play (contact when |d| &gt; b). Integer contact
-outputs: -1 coast flank, 0 free, +1 drive flank.</p>"#,
+outputs: -1 coast flank, 0 free, +1 drive flank.</p>
+<p>Two named parameter sets, chosen with <code>parameterSet</code>: 0 the calibrated defaults (the paper's Table 1;
+the model description's start values), 1 "paper transients", which also reproduces the clunk magnitudes of the
+paper's Tables 3 and 4 (lash sizes, pre-damper rates, hysteresis, drags, contact damping
+<code>damping.contactRatio</code> and the final-drive mesh stiffness fitted; see docs/paper/README.md). Setting
+<code>parameterSet</code> replaces those values: set it before any individual parameter.</p>"#,
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.6, step_size: 0.001 },
     can_interpolate_inputs: true,
     model_exchange: Some(ModelExchangeInfo {

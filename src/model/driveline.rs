@@ -102,7 +102,8 @@ pub struct Driveline {
     /// Constant modal damping matrix by columns, padded to 8 rows so the
     /// product with the speeds runs in whole SIMD lanes (zero for element damping).
     damping: [[f64; 8]; N_BODIES],
-    /// Whether element dampers are the damping model.
+    /// Whether element dampers act: they are the damping model, or the lashes
+    /// have contact dampers on top of the modal matrix.
     element_dampers: bool,
     model: ContactModel,
     sigma: f64,
@@ -115,25 +116,31 @@ impl Driveline {
         let inertia = p.inertias();
         let mut elements = Elements::new(p);
         let mut damping = [[0.0; 8]; N_BODIES];
-        match p.damping_model {
-            DampingModel::ModalConstant => {
-                let c = linear::modal_damping(p, p.damping_ratio);
-                for (j, column) in damping.iter_mut().enumerate() {
-                    for (i, v) in column.iter_mut().take(N_BODIES).enumerate() {
-                        *v = c[(i, j)];
-                    }
+        // Element dampers: a ratio of critical for the element's own two-body
+        // oscillator, c = 2 zeta sqrt(k m_e), 1/m_e = sum a_i² / I_i along its
+        // coordinate. The model's ratio for every element under element
+        // damping; the contact ratio is added on the lashes under either model.
+        let rows = linear::element_rows(p);
+        let element_ratio = |e: usize| {
+            let own = if p.damping_model == DampingModel::ElementContact { p.damping_ratio } else { 0.0 };
+            own + if LASH_ELEMENTS.contains(&e) { p.contact_damping_ratio } else { 0.0 }
+        };
+        let element_dampers = (0..N_ELEMENTS).any(|e| element_ratio(e) > 0.0);
+        if p.damping_model == DampingModel::ModalConstant {
+            let c = linear::modal_damping(p, p.damping_ratio);
+            for (j, column) in damping.iter_mut().enumerate() {
+                for (i, v) in column.iter_mut().take(N_BODIES).enumerate() {
+                    *v = c[(i, j)];
                 }
             }
-            DampingModel::ElementContact => {
-                // zeta of critical for the element's own two-body oscillator:
-                // c = 2 zeta sqrt(k m_e), 1/m_e = sum a_i² / I_i along its coordinate.
-                let mut c = [0.0; N_ELEMENTS];
-                for (e, (k, a)) in linear::element_rows(p).iter().enumerate() {
-                    let inv_m: f64 = (0..N_BODIES).map(|i| a[i] * a[i] / inertia[i]).sum();
-                    c[e] = 2.0 * p.damping_ratio * (k / inv_m).sqrt();
-                }
-                elements.set_damping(c);
-            }
+        }
+        if element_dampers || p.damping_model == DampingModel::ElementContact {
+            let c: [f64; N_ELEMENTS] = std::array::from_fn(|e| {
+                let (k, a) = &rows[e];
+                let inv_m: f64 = (0..N_BODIES).map(|i| a[i] * a[i] / inertia[i]).sum();
+                2.0 * element_ratio(e) * (k / inv_m).sqrt()
+            });
+            elements.set_damping(c);
         }
         let drag = TransaxleDrag {
             reference_temperature: p.drag_reference_temperature,
@@ -168,7 +175,7 @@ impl Driveline {
                 brake_torque: p.brake_torque,
             }),
             damping,
-            element_dampers: p.damping_model == DampingModel::ElementContact,
+            element_dampers: element_dampers || p.damping_model == DampingModel::ElementContact,
             model: p.contact_model,
             sigma: p.smoothing_sigma,
             friction_velocity_scale: p.friction_velocity_scale,

@@ -7,10 +7,11 @@ pub mod driveline;
 pub mod elements;
 pub mod lash;
 pub mod layout;
+pub mod parameter_sets;
 pub mod params;
 pub mod road_load;
 pub mod shaft;
 pub mod smoothing;
 
 pub use driveline::{Driveline, Inputs, Loads, Modes};
-pub use params::{ContactModel, DampingModel, Params};
+pub use params::{ContactModel, DampingModel, ParameterSet, Params};

@@ -9,6 +9,7 @@
 //! (see `crate::linear::calibration`); each value's plausibility argument sits
 //! next to it.
 
+pub use super::parameter_sets::ParameterSet;
 pub use crate::solver::Method;
 
 use super::layout::N_BODIES;
@@ -142,6 +143,12 @@ pub struct Params {
     pub damping_model: DampingModel,
     /// Modal (or element) viscous damping ratio zeta [-].
     pub damping_ratio: f64,
+    /// Contact dampers on the four lashes, on top of the damping model: this
+    /// ratio of critical damping of each lash's own two-body oscillator,
+    /// acting only in contact (0: none, the paper's model). It sets how much
+    /// of an impact's energy the tooth or spline contact dissipates, and so
+    /// whether the flanks bounce apart after it [-].
+    pub contact_damping_ratio: f64,
 
     // --- numerics ----------------------------------------------------------
     pub contact_model: ContactModel,
@@ -164,6 +171,10 @@ pub struct Params {
     pub clunk_window_start: f64,
     /// Longest impact pulse over which Q1 and Q3 are taken [s].
     pub clunk_impact_window: f64,
+
+    /// The named set the fitted fields were last taken from
+    /// ([`ParameterSet::apply`]); individual values set since then are kept.
+    pub parameter_set: ParameterSet,
 }
 
 /// Standard gravity [m/s²].
@@ -244,6 +255,7 @@ impl Default for Params {
 
             damping_model: DampingModel::ModalConstant,
             damping_ratio: 0.05,
+            contact_damping_ratio: 0.0,
 
             contact_model: ContactModel::Exact,
             smoothing_sigma: 1.0e5,
@@ -255,6 +267,7 @@ impl Default for Params {
             // An upper bound only: final-drive contact pulses last 0.1–0.2 ms and
             // end by themselves (see crate::metrics).
             clunk_impact_window: 0.005,
+            parameter_set: ParameterSet::Calibrated,
         }
     }
 }

@@ -167,7 +167,16 @@ fn a_contact_pushes_and_never_pulls() {
 /// by the net work of the loads: the dissipated power is the limited damper's.
 #[test]
 fn energy_balance_with_limited_element_dampers() {
-    let p = Params { clutch_h1: 0.0, clutch_h2: 0.0, tolerance: 1e-9, ..element_dampers(ContactModel::Exact) };
+    energy_balance(Params { clutch_h1: 0.0, clutch_h2: 0.0, tolerance: 1e-9, ..element_dampers(ContactModel::Exact) });
+}
+
+/// So it does with contact dampers on the lashes on top of the modal matrix.
+#[test]
+fn energy_balance_with_contact_dampers_on_the_modal_matrix() {
+    energy_balance(Params { clutch_h1: 0.0, clutch_h2: 0.0, tolerance: 1e-9, contact_damping_ratio: 0.2, ..Params::default() });
+}
+
+fn energy_balance(p: Params) {
     let ev = TorqueEvent::new(Event::TipIn, Shape::Ramp, 0.05);
     let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
     let e0 = sim.stored_energy();

@@ -7,6 +7,7 @@
 //! - `bench`      time the FMU through its C ABI against baselines
 //! - `report`     recompute the paper's tables and figures with the FMU
 //! - `scenarios`  write the paper's torque events as FMI cross-check input files
+//! - `ssv`        write the named parameter sets as SSP parameter-value files
 
 mod bench;
 mod binaries;
@@ -17,6 +18,7 @@ mod importer;
 mod platform;
 mod report;
 mod scenario;
+mod ssv;
 mod tipin;
 mod toolchain;
 
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
         "bench" => bench::run(rest),
         "report" => report::run(rest),
         "scenarios" => scenario::write_input_files(rest),
+        "ssv" => ssv::run(rest),
         "help" | "-h" | "--help" => {
             println!("{}", HELP);
             Ok(())
@@ -61,4 +64,5 @@ tasks:
   calibrate   fit the default inertias and stiffnesses to the paper's Table 1
   bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json
   report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md
-  scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv";
+  scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv
+  ssv         write the paper-transients parameter set (parameterSet = 1) as docs/paper/paper_transients.ssv";

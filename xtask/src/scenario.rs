@@ -98,17 +98,18 @@ impl Trace {
 }
 
 /// Simulates `event` (starting at `LEAD_TIME`) with communication step `dt`;
-/// parameters are set by name before initialisation.
+/// parameters are set by name before initialisation, the Integers first (the
+/// `parameterSet` selector writes Real parameters, which `reals` then override).
 pub fn run(fmu: &Fmu, event: &TorqueEvent, dt: f64, reals: &[(&str, f64)], ints: &[(&str, i32)]) -> Result<Trace, String> {
     let stop = LEAD_TIME + AFTER_EVENT;
     let mut inst = fmu.instantiate("scenario", false)?;
     inst.setup(0.0, Some(stop))?;
+    for (name, v) in ints {
+        inst.set_integers(&[fmu.vr(name)?], &[*v])?;
+    }
     inst.set_reals(&[fmu.vr("clunk.windowStart")?], &[event.start])?;
     for (name, v) in reals {
         inst.set_reals(&[fmu.vr(name)?], &[*v])?;
-    }
-    for (name, v) in ints {
-        inst.set_integers(&[fmu.vr(name)?], &[*v])?;
     }
     let torque_vr = fmu.vr("engineTorque")?;
     inst.enter_initialization()?;

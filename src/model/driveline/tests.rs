@@ -50,8 +50,31 @@ fn settings() -> Vec<Params> {
         for damping_model in [DampingModel::ModalConstant, DampingModel::ElementContact] {
             all.push(Params { contact_model, damping_model, ..Params::default() });
         }
+        all.push(Params { contact_model, contact_damping_ratio: 0.1, ..Params::default() });
     }
     all
+}
+
+#[test]
+fn contact_dampers_sit_on_the_lashes_on_top_of_the_damping_model() {
+    // c = 2 zeta sqrt(k m_e) is linear in the ratio: against element damping
+    // at 5 %, a contact ratio of 10 % is twice its lash dampers, and both
+    // together three times.
+    let element = Driveline::new(&Params { damping_model: DampingModel::ElementContact, ..Params::default() });
+    let modal = Driveline::new(&Params { contact_damping_ratio: 0.1, ..Params::default() });
+    let both = Driveline::new(&Params { damping_model: DampingModel::ElementContact, contact_damping_ratio: 0.1, ..Params::default() });
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    for l in 0..N_LASHES {
+        let c = element.elements.lashes[l].damping;
+        assert!(c > 0.0);
+        assert!(close(modal.elements.lashes[l].damping, 2.0 * c), "lash {l}");
+        assert!(close(both.elements.lashes[l].damping, 3.0 * c), "lash {l}");
+    }
+    // Nothing else gets a damper, and the modal matrix is the one without them.
+    assert_eq!((modal.elements.clutch.damping, modal.elements.shafts[0].damping), (0.0, 0.0));
+    assert_eq!((both.elements.clutch.damping, both.elements.shafts[0].damping), (element.elements.clutch.damping, element.elements.shafts[0].damping));
+    assert_eq!(modal.damping, Driveline::new(&Params::default()).damping);
+    assert!(modal.element_dampers && !Driveline::new(&Params::default()).element_dampers);
 }
 
 #[test]
