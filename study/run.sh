@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One command for a design study on a fresh clone:
 #   bash study/run.sh docs/studies/table5.toml [clunk-study run options]
-#   bash study/run.sh check|plot|bench ...     (other clunk-study commands)
+#   bash study/run.sh check|plot|bench|fit ... (other clunk-study commands)
 #   bash study/run.sh --install                 (only build the FMU and the environment)
 # Builds target/fmu/DrivelineClunk.fmu (cargo xtask fmu) and the environment
 # study/.venv from the pinned study/requirements.lock, rebuilt when the lock
@@ -35,7 +35,7 @@ fi
 
 case "${1:-}" in
     --install) exit 0 ;;
-    run | check | plot | bench | -h | --help) exec "$VENV/bin/clunk-study" "$@" ;;
+    run | check | plot | bench | fit | -h | --help) exec "$VENV/bin/clunk-study" "$@" ;;
     "") exec "$VENV/bin/clunk-study" --help ;;
     *) exec "$VENV/bin/clunk-study" run "$@" ;;
 esac

@@ -102,7 +102,7 @@ def figure_event(d, evs, title, out, span):
     plt.close(fig)
 
 
-def figure_backlash(cases, out, span):
+def figure_backlash(cases, out, span, title):
     """Left: the whole event from the 0.1 ms data; right: the first impact at full resolution."""
     colors = {"zero": "k", "one": "tab:blue", "two": "tab:red"}
     fig, axes = plt.subplots(5, 2, figsize=(12, 13.5), sharex="col", width_ratios=[3, 2], constrained_layout=True)
@@ -139,7 +139,7 @@ def figure_backlash(cases, out, span):
             a.grid(alpha=0.3)
     handles, labels = axes[1, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=9)
-    fig.suptitle("Figure 10 — zero, one and two backlashes, tip-out B (left: min–max per 0.1 ms in c, d)")
+    fig.suptitle(title)
     fig.savefig(out, dpi=100)
     plt.close(fig)
 
@@ -153,11 +153,16 @@ def main():
     ]:
         figure_event(load(data / f"{name}.csv"), events(data / f"{name}_events.csv"), title,
                      root / f"{name}.png", (-10.0, 300.0))
-    cases = [
-        (key, label, load(data / f"fig10_{key}.csv"), load(data / f"fig10_{key}_zoom.csv"))
-        for key, label in [("zero", "no backlash"), ("one", "final drive only"), ("two", "3rd gear + final drive")]
-    ]
-    figure_backlash(cases, root / "fig10_backlash.png", (-10.0, 150.0))
+    for prefix, out, which in [
+        ("fig10", "fig10_backlash.png", "defaults"),
+        ("fig10_fitted", "fig10_backlash_fitted.png", "paper-transients set"),
+    ]:
+        cases = [
+            (key, label, load(data / f"{prefix}_{key}.csv"), load(data / f"{prefix}_{key}_zoom.csv"))
+            for key, label in [("zero", "no backlash"), ("one", "final drive only"), ("two", "3rd gear + final drive")]
+        ]
+        title = f"Figure 10 — zero, one and two backlashes, tip-out B, {which} (left: min–max per 0.1 ms in c, d)"
+        figure_backlash(cases, root / out, (-10.0, 150.0), title)
 
 
 if __name__ == "__main__":

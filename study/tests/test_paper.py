@@ -1,5 +1,7 @@
-"""The shipped Table 5 and Figure 10 studies give the report's numbers
-(docs/paper/README.md, written by `cargo xtask report`)."""
+"""The shipped Table 5 and Figure 10 studies, with the defaults and with the
+paper-transients set, give the report's numbers (docs/paper/README.md,
+written by `cargo xtask report`: the set's in its columns *fitted*, and in
+Figure 10's second table)."""
 
 from __future__ import annotations
 
@@ -11,12 +13,17 @@ from clunk_study import design, execution, plan, results, spec
 from conftest import REPO, STUDIES
 
 
-def readme_rows(title: str) -> list[list[str]]:
+def readme_tables(title: str) -> list[list[list[str]]]:
+    """The tables of a section of the report, each as its rows of cells (header and rule left out)."""
     text = (REPO / "docs" / "paper" / "README.md").read_text()
-    section = text[text.index(title) :]
-    rows = re.findall(r"^\|(.+)\|\s*$", section.split("\n## ", 1)[0], flags=re.M)
-    cells = [[c.strip() for c in r.split("|")] for r in rows]
-    return [c for c in cells[2:] if c and c[0]]
+    section = text[text.index(title) :].split("\n## ", 1)[0]
+    tables = []
+    for block in re.split(r"\n\s*\n", section):
+        rows = re.findall(r"^\|(.+)\|\s*$", block, flags=re.M)
+        if rows:
+            cells = [[c.strip() for c in r.split("|")] for r in rows]
+            tables.append([c for c in cells[2:] if c and c[0]])
+    return tables
 
 
 def run(name: str):
@@ -34,13 +41,17 @@ def close_to_printed(ours: float, printed: str) -> bool:
     return abs(ours - float(printed)) <= 0.5 * 10.0**-decimals + 1e-9
 
 
-def test_table5_study_gives_the_report_s_numbers():
-    df = run("table5")
-    rows = readme_rows("## Table 5")
+@pytest.mark.parametrize(("study", "fitted"), [("table5", False), ("table5_paper_transients", True)])
+def test_table5_study_gives_the_report_s_numbers(study, fitted):
+    df = run(study)
+    (rows,) = readme_tables("## Table 5")
     assert len(rows) == len(df) == 6
     gamma = 1800.0
     for row, (_, ours) in zip(rows, df.iterrows(), strict=True):
-        k11, k21, q1, _, q2, _, q3, _, q4, _, impacts = row
+        k11, k21 = row[:2]
+        # Per metric: ours, fitted, paper; then impacts: ours, fitted.
+        q1, q2, q3, q4 = (row[2 + 3 * i + int(fitted)] for i in range(4))
+        impacts = row[14 + int(fitted)]
         factor = 1.0 if k21 == "gamma" else float(k21.split()[0])
         assert ours["clutch.k11"] == float(k11) and ours["clutch.k21"] == pytest.approx(factor * gamma)
         assert ours["status"] == "ok"
@@ -51,9 +62,10 @@ def test_table5_study_gives_the_report_s_numbers():
         assert ours["clunk.impacts"] == int(impacts)
 
 
-def test_fig10_study_gives_the_report_s_numbers():
-    df = run("fig10")
-    rows = readme_rows("## Figure 10")
+@pytest.mark.parametrize(("study", "table"), [("fig10", 0), ("fig10_paper_transients", 1)])
+def test_fig10_study_gives_the_report_s_numbers(study, table):
+    df = run(study)
+    rows = readme_tables("## Figure 10")[table]
     assert [r[0] for r in rows] == list(df["label"])
     for row, (_, ours) in zip(rows, df.iterrows(), strict=True):
         _, closings, _, q1, q2, q3, q4, *_ = row

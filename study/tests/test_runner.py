@@ -83,3 +83,38 @@ def test_peaks_of_the_engine_torque_are_the_tip_in_s(write_study):
     assert peaks["min(torque.engine)"] == -20.0
     assert peaks["absmax(torque.engine)"] == 80.0
     assert result.outputs[:4] == execution.run_serial(run_plan, design.cases(study)[1:2])[0].outputs[:4]
+
+
+SELECTOR = """\
+[fmu]
+path = "@FMU@"
+
+[scenario]
+input = "@SCENARIOS@/tipin_B_in.csv"
+stop_time = 0.01
+
+[constants]
+"clunk.windowStart" = 0.1
+"parameterSet" = 1
+
+[[case]]
+label = "the set"
+
+[[case]]
+label = "the set, a softer pre-damper"
+"clutch.k11" = 5.0
+
+[outputs]
+final = ["clutch.k11", "finalDrive.backlash", "parameterSet"]
+"""
+
+
+def test_the_parameter_set_selector_goes_first_and_the_case_overrides_it(write_study):
+    # parameterSet = 1 writes the set's values (among them clutch.k11); set
+    # after the case's own values it would overwrite them.
+    study = spec.load(write_study(SELECTOR))
+    first, second = execution.run_serial(plan.make_plan(study), design.cases(study))
+    k11, backlash, selector = first.outputs
+    assert selector == 1 and backlash != study.model.variables["finalDrive.backlash"].start
+    assert k11 != study.model.variables["clutch.k11"].start
+    assert second.outputs == [5.0, backlash, 1]

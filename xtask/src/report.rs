@@ -19,10 +19,13 @@ use driveline_clunk::linear::calibration::{
 };
 use driveline_clunk::linear::dof19::{GearboxDetail, table1};
 use driveline_clunk::metrics::ClunkMetrics;
-use driveline_clunk::model::params::Params;
+use driveline_clunk::model::parameter_sets::FITTED;
+use driveline_clunk::model::params::{ParameterSet, Params};
 use driveline_clunk::scenarios::{DRIVE_TORQUE, Event, Shape, TorqueEvent};
 
 use crate::fmu::{build, project_root};
+
+mod fitted;
 use crate::importer::Fmu;
 use crate::scenario::{self, LEAD_TIME, Trace};
 
@@ -88,8 +91,8 @@ struct Run {
 }
 
 impl Run {
-    fn new(fmu: &Fmu, event: TorqueEvent, reals: &[(&str, f64)], impact_window: f64) -> Result<Run, String> {
-        let trace = scenario::run(fmu, &event, DT, reals, &[])?;
+    fn new(fmu: &Fmu, event: TorqueEvent, reals: &[(&str, f64)], ints: &[(&str, i32)], impact_window: f64) -> Result<Run, String> {
+        let trace = scenario::run(fmu, &event, DT, reals, ints)?;
         let q = [trace.last_real("clunk.Q1"), trace.last_real("clunk.Q2"), trace.last_real("clunk.Q3")];
         let q4 = Q4_LABELS.get(trace.last_int("clunk.Q4") as usize).copied().unwrap_or("?");
         let mut impacts = replay_impacts(&trace, event.start, impact_window);
@@ -129,6 +132,19 @@ impl Run {
             (Some(f), Some(l)) => self.impacts[l].rattle > self.impacts[f].rattle,
             _ => false,
         }
+    }
+
+    /// Where and what the largest pulse is, for the tables.
+    fn largest_pulse(&self) -> String {
+        self.largest.map_or("—".to_string(), |i| {
+            let x = &self.impacts[i];
+            let what = match self.first_impact {
+                Some(_) if self.largest_is_re_impact() => "re-impact",
+                Some(f) if x.rattle == self.impacts[f].rattle => "first impact",
+                _ => "lash crossing",
+            };
+            format!("{:.1} ms, {} flank ({what})", self.ms(x.t), if x.flank > 0 { "drive" } else { "coast" })
+        })
     }
 
     /// Largest pulse of the first impact's rattle [N·m].
@@ -221,6 +237,66 @@ impl Run {
     }
 }
 
+/// Every run of one parameter set: Tables 3 and 4, Table 5, Figure 10.
+struct SetRuns {
+    set: ParameterSet,
+    params: Params,
+    /// Tip-in, tip-out; shapes A, B, C.
+    tables: Vec<Vec<Run>>,
+    table5: Vec<Run>,
+    fig10: Vec<Run>,
+    /// Figure 10's cases: key, label, the lashes of [`LASHES`].
+    cases: [(&'static str, &'static str, [f64; 4]); 3],
+}
+
+impl SetRuns {
+    fn compute(fmu: &Fmu, set: ParameterSet, impact_window: f64) -> Result<SetRuns, String> {
+        // The default set is the FMU's start values; another is selected first.
+        let ints: &[(&str, i32)] = if set == ParameterSet::Calibrated { &[] } else { &[("parameterSet", set as i32)] };
+        let run = |ev: TorqueEvent, what: &str, reals: &[(&str, f64)]| {
+            println!("report: {}, {}{what}", set.name(), ev.name());
+            Run::new(fmu, ev, reals, ints, impact_window)
+        };
+        let mut tables = Vec::new();
+        for event in [Event::TipIn, Event::TipOut] {
+            let runs = [Shape::Step, Shape::Ramp, Shape::Exponential]
+                .into_iter()
+                .map(|shape| run(TorqueEvent::new(event, shape, LEAD_TIME), "", &[]))
+                .collect::<Result<Vec<_>, _>>()?;
+            tables.push(runs);
+        }
+        let tipout_b = TorqueEvent::new(Event::TipOut, Shape::Ramp, LEAD_TIME);
+        let mut table5 = Vec::new();
+        for &(k11, g, ..) in &TABLE5 {
+            let k21 = g * GAMMA;
+            let reals = [("clutch.H1", 0.0), ("clutch.H2", 0.0), ("clutch.k11", k11), ("clutch.k12", k11), ("clutch.k21", k21), ("clutch.k22", k21)];
+            table5.push(run(tipout_b, &format!(", kC11 = {k11}, kC21 = {g} gamma, H1 = H2 = 0"), &reals)?);
+        }
+        let p = set.params();
+        let cases = [
+            ("zero", "no backlash", [0.0; 4]),
+            ("one", "final drive only", [0.0, 0.0, p.final_drive_backlash, 0.0]),
+            ("two", "3rd gear + final drive", [0.0, p.gear3_backlash, p.final_drive_backlash, 0.0]),
+        ];
+        let mut fig10 = Vec::new();
+        for (_, label, lashes) in &cases {
+            let reals: Vec<(&str, f64)> = LASHES.iter().copied().zip(lashes.iter().copied()).collect();
+            fig10.push(run(tipout_b, &format!(", backlash: {label}"), &reals)?);
+        }
+        Ok(SetRuns { set, params: p, tables, table5, fig10, cases })
+    }
+
+    /// Figure 10's case with one backlash, the contact damping at the top of
+    /// the fitted range.
+    fn fig10_one_damped(&self, fmu: &Fmu, impact_window: f64) -> Result<Run, String> {
+        let top = FITTED.iter().find(|f| f.name == "damping.contactRatio").map_or(0.2, |f| f.high);
+        let mut reals: Vec<(&str, f64)> = LASHES.iter().copied().zip(self.cases[1].2).collect();
+        reals.push(("damping.contactRatio", top));
+        println!("report: {}, tipout_B, final drive only, damping.contactRatio = {top}", self.set.name());
+        Run::new(fmu, TorqueEvent::new(Event::TipOut, Shape::Ramp, LEAD_TIME), &reals, &[("parameterSet", self.set as i32)], impact_window)
+    }
+}
+
 fn overall_ratio() -> f64 {
     let p = Params::default();
     p.ratio_gear3() * p.ratio_final_drive()
@@ -252,6 +328,16 @@ fn replay_impacts(tr: &Trace, start: f64, impact_window: f64) -> Vec<Impact> {
         .collect()
 }
 
+/// Per metric: |change| from kC11 = 5 to 50 at gamma, and the largest change
+/// from kC21 = 0.5 gamma to 2 gamma at either kC11 (rows in `TABLE5`'s order).
+fn table5_sensitivity(table5: &[Run]) -> [(f64, f64); 3] {
+    let spread = |rows: &[usize], i: usize| {
+        let v: Vec<f64> = rows.iter().map(|&k| table5[k].q[i]).collect();
+        v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
+    };
+    std::array::from_fn(|i| ((table5[0].q[i] - table5[3].q[i]).abs(), spread(&[1, 2], i).max(spread(&[4, 5], i))))
+}
+
 fn decreasing(v: [f64; 3]) -> bool {
     v[0] > v[1] && v[1] > v[2]
 }
@@ -280,56 +366,29 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let (fmu_modal, impact_window) = fmu_constants(&fmu)?;
     let sim_start = Instant::now();
 
-    let shapes = [Shape::Step, Shape::Ramp, Shape::Exponential];
-    let mut tables = Vec::new();
-    for event in [Event::TipIn, Event::TipOut] {
-        let mut runs = Vec::new();
-        for shape in shapes {
-            let ev = TorqueEvent::new(event, shape, LEAD_TIME);
-            println!("report: {}", ev.name());
-            runs.push(Run::new(&fmu, ev, &[], impact_window)?);
-        }
-        tables.push(runs);
-    }
-    for (runs, fig) in tables.iter().zip(["fig7_tipin_B", "fig8_tipout_B"]) {
+    let default = SetRuns::compute(&fmu, ParameterSet::Calibrated, impact_window)?;
+    let fitted = SetRuns::compute(&fmu, ParameterSet::PaperTransients, impact_window)?;
+    let damped = fitted.fig10_one_damped(&fmu, impact_window)?;
+    for (runs, fig) in default.tables.iter().zip(["fig7_tipin_B", "fig8_tipout_B"]) {
         let b = &runs[1];
         write_file(&data.join(format!("{fig}.csv")), &b.figure_csv())?;
         write_file(&data.join(format!("{fig}_events.csv")), &b.events_csv())?;
     }
-
-    let tipout_b = TorqueEvent::new(Event::TipOut, Shape::Ramp, LEAD_TIME);
-    let mut table5 = Vec::new();
-    for &(k11, g, ..) in &TABLE5 {
-        println!("report: tipout_B, kC11 = {k11}, kC21 = {g} gamma, H1 = H2 = 0");
-        let k21 = g * GAMMA;
-        let reals = [("clutch.H1", 0.0), ("clutch.H2", 0.0), ("clutch.k11", k11), ("clutch.k12", k11), ("clutch.k21", k21), ("clutch.k22", k21)];
-        table5.push(Run::new(&fmu, tipout_b, &reals, impact_window)?);
-    }
-
-    let p = Params::default();
-    let cases: [(&str, &str, [f64; 4]); 3] = [
-        ("zero", "no backlash", [0.0; 4]),
-        ("one", "final drive only", [0.0, 0.0, p.final_drive_backlash, 0.0]),
-        ("two", "3rd gear + final drive", [0.0, p.gear3_backlash, p.final_drive_backlash, 0.0]),
-    ];
-    let mut fig10 = Vec::new();
-    for (_, label, lashes) in &cases {
-        println!("report: tipout_B, backlash: {label}");
-        let reals: Vec<(&str, f64)> = LASHES.iter().copied().zip(lashes.iter().copied()).collect();
-        fig10.push(Run::new(&fmu, tipout_b, &reals, impact_window)?);
-    }
-    // Enlarged at full resolution around the first impact with one backlash.
-    let t1 = fig10[1].first_impact.map_or(50.0, |i| fig10[1].ms(fig10[1].impacts[i].t));
-    let zoom = ((t1 - 2.0).floor(), (t1 - 2.0).floor() + 8.0);
-    for (r, (key, ..)) in fig10.iter().zip(&cases) {
-        write_file(&data.join(format!("fig10_{key}.csv")), &r.figure_csv())?;
-        write_file(&data.join(format!("fig10_{key}_zoom.csv")), &r.figure_csv_in(zoom, 1))?;
-        write_file(&data.join(format!("fig10_{key}_events.csv")), &r.events_csv())?;
+    for (set, prefix) in [(&default, "fig10"), (&fitted, "fig10_fitted")] {
+        // Enlarged at full resolution around the first impact with one backlash.
+        let one = &set.fig10[1];
+        let t1 = one.first_impact.map_or(50.0, |i| one.ms(one.impacts[i].t));
+        let zoom = ((t1 - 2.0).floor(), (t1 - 2.0).floor() + 8.0);
+        for (r, (key, ..)) in set.fig10.iter().zip(&set.cases) {
+            write_file(&data.join(format!("{prefix}_{key}.csv")), &r.figure_csv())?;
+            write_file(&data.join(format!("{prefix}_{key}_zoom.csv")), &r.figure_csv_in(zoom, 1))?;
+            write_file(&data.join(format!("{prefix}_{key}_events.csv")), &r.events_csv())?;
+        }
     }
     let sim_time = sim_start.elapsed();
 
     let plotting = plot(&root);
-    let md = markdown(&fmu_modal, &tables, &table5, &fig10, &cases, &plotting);
+    let md = markdown(&fmu_modal, &default, &fitted, &damped, &plotting);
     write_file(&out.join("README.md"), &md)?;
 
     println!("\nwrote {} and {}", out.join("README.md").display(), data.display());
@@ -337,9 +396,11 @@ pub fn run(args: &[String]) -> Result<(), String> {
         Ok(msg) => println!("plots: {msg}"),
         Err(why) => println!("plots: SKIPPED — {why}"),
     }
-    for (runs, name) in tables.iter().zip(["tip-in", "tip-out"]) {
-        let q: Vec<String> = runs.iter().map(|r| format!("{} {:.1}/{:.0}/{:.1}/{}", r.event.shape.letter(), r.q[0], r.q[1], r.q[2], r.q4)).collect();
-        println!("  {name} Q1/Q2/Q3/Q4: {}", q.join("  "));
+    for set in [&default, &fitted] {
+        for (runs, name) in set.tables.iter().zip(["tip-in", "tip-out"]) {
+            let q: Vec<String> = runs.iter().map(|r| format!("{} {:.1}/{:.0}/{:.1}/{}", r.event.shape.letter(), r.q[0], r.q[1], r.q[2], r.q4)).collect();
+            println!("  {}, {name} Q1/Q2/Q3/Q4: {}", set.set.name(), q.join("  "));
+        }
     }
     println!("simulations {:.1} s, total {:.1} s", sim_time.as_secs_f64(), wall.elapsed().as_secs_f64());
     Ok(())
@@ -382,26 +443,21 @@ fn plot(root: &Path) -> Result<String, String> {
         std::fs::write(&stamp, &wanted).map_err(|e| e.to_string())?;
     }
     run(Command::new(&python).arg(root.join("docs/paper/plot.py")).arg(root.join("docs/paper")), "docs/paper/plot.py")?;
-    Ok("docs/paper/fig7_tipin_B.png, fig8_tipout_B.png, fig10_backlash.png".into())
+    Ok("docs/paper/fig7_tipin_B.png, fig8_tipout_B.png, fig10_backlash.png, fig10_backlash_fitted.png".into())
 }
 
-fn markdown(
-    fmu_modal: &[f64; 3],
-    tables: &[Vec<Run>],
-    table5: &[Run],
-    fig10: &[Run],
-    cases: &[(&str, &str, [f64; 4]); 3],
-    plotting: &Result<String, String>,
-) -> String {
+fn markdown(fmu_modal: &[f64; 3], default: &SetRuns, fitted: &SetRuns, damped: &Run, plotting: &Result<String, String>) -> String {
+    let (tables, table5, fig10, cases) = (&default.tables, &default.table5, &default.fig10, &default.cases);
     let mut s = String::new();
     let p = Params::default();
     let _ = writeln!(s, "# The paper's results, recomputed\n");
     let _ = writeln!(
         s,
         "Generated by `cargo xtask report` from the packaged `DrivelineClunk.fmu` with its default \
-         (calibrated) parameters: every scenario runs through the FMU's C ABI with {} µs communication \
-         steps. Paper values in the columns next to ours. Data: `data/*.csv`; figures: \
-         `plot.py` (matplotlib, pinned in `requirements.txt`).\n",
+         (calibrated) parameters, and in the columns *fitted* with its paper-transients set \
+         (`parameterSet` = 1, [below](#the-paper-transients-set-parameterset--1)): every scenario runs through \
+         the FMU's C ABI with {} µs communication steps. Paper values in the columns next to ours. Data: \
+         `data/*.csv`; figures: `plot.py` (matplotlib, pinned in `requirements.txt`).\n",
         DT * 1e6
     );
     if let Err(why) = plotting {
@@ -476,86 +532,90 @@ fn markdown(
     );
 
     // --- Tables 3 and 4 ---
-    for (runs, (title, paper)) in tables.iter().zip([("Table 3 — tip-in, −20 → 80 N·m", &TABLE3), ("Table 4 — tip-out, 80 → −20 N·m", &TABLE4)]) {
+    let titles = [("Table 3 — tip-in, −20 → 80 N·m", &TABLE3), ("Table 4 — tip-out, 80 → −20 N·m", &TABLE4)];
+    for ((runs, fits), (title, paper)) in tables.iter().zip(&fitted.tables).zip(titles) {
         let _ = writeln!(s, "## {title}\n");
         let _ = writeln!(s, "At 2500 rpm in 3rd gear; shapes A step, B 50 ms ramp, C exponential with 50 ms time constant (paper Figure 9).\n");
-        let _ = writeln!(s, "| shape | Q1 [rpm] | paper | Q2 [rad/s²] | paper | Q3 [N·m] | paper | Q4 | paper | impacts | largest pulse at |");
-        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---|---|---:|---|");
-        for (r, pv) in runs.iter().zip(paper.iter()) {
-            let largest = r.largest.map_or("—".to_string(), |i| {
-                let x = &r.impacts[i];
-                let what = match r.first_impact {
-                    Some(_) if r.largest_is_re_impact() => "re-impact",
-                    Some(f) if x.rattle == r.impacts[f].rattle => "first impact",
-                    _ => "lash crossing",
-                };
-                format!("{:.1} ms, {} flank ({what})", r.ms(x.t), if x.flank > 0 { "drive" } else { "coast" })
-            });
+        let _ = writeln!(
+            s,
+            "| shape | Q1 [rpm] | fitted | paper | Q2 [rad/s²] | fitted | paper | Q3 [N·m] | fitted | paper | Q4 | fitted | paper | impacts | fitted | largest pulse at | fitted |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|---:|---:|---|---|");
+        for ((r, f), pv) in runs.iter().zip(fits).zip(paper.iter()) {
             let _ = writeln!(
                 s,
-                "| {} | {:.1} | {} | {:.0} | {} | {:.1} | {} | {} | {} | {} | {largest} |",
+                "| {} | {:.1} | {:.1} | {} | {:.0} | {:.0} | {} | {:.1} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 r.event.shape.letter(),
                 r.q[0],
+                f.q[0],
                 pv.0,
                 r.q[1],
+                f.q[1],
                 pv.1,
                 r.q[2],
+                f.q[2],
                 pv.2,
                 r.q4,
+                f.q4,
                 pv.3,
-                r.trace.last_int("clunk.impacts")
+                r.trace.last_int("clunk.impacts"),
+                f.trace.last_int("clunk.impacts"),
+                r.largest_pulse(),
+                f.largest_pulse()
             );
         }
-        let ordered: Vec<String> = (0..3)
-            .map(|i| format!("Q{} {}", i + 1, yes_no(decreasing([runs[0].q[i], runs[1].q[i], runs[2].q[i]]))))
-            .collect();
-        let _ = writeln!(s, "\nA > B > C as in the paper: {}.\n", ordered.join(", "));
+        let ordered = |runs: &[Run]| -> String {
+            (0..3).map(|i| format!("Q{} {}", i + 1, yes_no(decreasing([runs[0].q[i], runs[1].q[i], runs[2].q[i]])))).collect::<Vec<_>>().join(", ")
+        };
+        let _ = writeln!(s, "\nA > B > C as in the paper: {}; fitted: {}.\n", ordered(runs), ordered(fits));
     }
 
     // --- Table 5 ---
     let _ = writeln!(s, "## Table 5 — clutch pre-damper vs main stage, tip-out B, H1 = H2 = 0\n");
     let _ = writeln!(s, "`clutch.k11 = clutch.k12` = kC11, `clutch.k21 = clutch.k22` = kC21, gamma = {GAMMA} N·m/rad, stage angles ±5°.\n");
-    let _ = writeln!(s, "| kC11 [N·m/rad] | kC21 | Q1 [rpm] | paper | Q2 [rad/s²] | paper | Q3 [N·m] | paper | Q4 | paper | impacts |");
-    let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|---|---|---:|");
-    for (r, pv) in table5.iter().zip(TABLE5.iter()) {
+    let _ = writeln!(
+        s,
+        "| kC11 [N·m/rad] | kC21 | Q1 [rpm] | fitted | paper | Q2 [rad/s²] | fitted | paper | Q3 [N·m] | fitted | paper | Q4 | fitted | paper | impacts | fitted |"
+    );
+    let _ = writeln!(s, "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|---:|---:|");
+    for ((r, f), pv) in table5.iter().zip(&fitted.table5).zip(TABLE5.iter()) {
         let g = if pv.1 == 1.0 { "gamma".to_string() } else { format!("{} gamma", pv.1) };
         let _ = writeln!(
             s,
-            "| {} | {g} | {:.1} | {} | {:.0} | {} | {:.1} | {} | {} | {} | {} |",
+            "| {} | {g} | {:.1} | {:.1} | {} | {:.0} | {:.0} | {} | {:.1} | {:.1} | {} | {} | {} | {} | {} | {} |",
             pv.0,
             r.q[0],
+            f.q[0],
             pv.2,
             r.q[1],
+            f.q[1],
             pv.3,
             r.q[2],
+            f.q[2],
             pv.4,
             r.q4,
+            f.q4,
             pv.5,
-            r.trace.last_int("clunk.impacts")
+            r.trace.last_int("clunk.impacts"),
+            f.trace.last_int("clunk.impacts")
         );
     }
-    let spread = |rows: &[usize], i: usize| {
-        let v: Vec<f64> = rows.iter().map(|&k| table5[k].q[i]).collect();
-        v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
-    };
-    let mut sens = Vec::new();
-    for i in 0..3 {
-        let k11 = (table5[0].q[i] - table5[3].q[i]).abs();
-        let k21 = spread(&[1, 2], i).max(spread(&[4, 5], i));
-        sens.push((k11, k21));
+    for (runs, name) in [(table5, "Ours"), (&fitted.table5, "Fitted")] {
+        let sens = table5_sensitivity(runs);
+        let _ = writeln!(
+            s,
+            "\n{name}: change from kC11 = 5 to 50 (at gamma) against the largest change from kC21 = 0.5 gamma to 2 gamma (at either kC11): \
+             Q1 {:.1} vs {:.1} rpm, Q2 {:.0} vs {:.0} rad/s², Q3 {:.1} vs {:.1} N·m — more sensitive to the pre-damper: {}.",
+            sens[0].0,
+            sens[0].1,
+            sens[1].0,
+            sens[1].1,
+            sens[2].0,
+            sens[2].1,
+            yes_no(sens.iter().all(|(a, b)| a > b))
+        );
     }
-    let _ = writeln!(
-        s,
-        "\nChange from kC11 = 5 to 50 (at gamma) against the largest change from kC21 = 0.5 gamma to 2 gamma (at either kC11): \
-         Q1 {:.1} vs {:.1} rpm, Q2 {:.0} vs {:.0} rad/s², Q3 {:.1} vs {:.1} N·m — more sensitive to the pre-damper: {}.\n",
-        sens[0].0,
-        sens[0].1,
-        sens[1].0,
-        sens[1].1,
-        sens[2].0,
-        sens[2].1,
-        yes_no(sens.iter().all(|(a, b)| a > b))
-    );
+    let _ = writeln!(s);
 
     // --- Figures 7 and 8 ---
     for (runs, (fig, title)) in tables.iter().zip([("fig7_tipin_B", "Figure 7 — tip-in, torque B"), ("fig8_tipout_B", "Figure 8 — tip-out, torque B")]) {
@@ -591,6 +651,25 @@ fn markdown(
         p.gear3_backlash * 1e3,
         p.final_drive_backlash * 1e3
     );
+    s.push_str(&fig10_table(fig10, cases));
+    let f = &fitted.params;
+    let _ = writeln!(
+        s,
+        "With the paper-transients set (fitted to Tables 3 and 4 only; its lashes 3rd gear {:.4} mm, final drive \
+         {:.4} mm):\n\n![Figure 10, paper-transients set](fig10_backlash_fitted.png)\n",
+        f.gear3_backlash * 1e3,
+        f.final_drive_backlash * 1e3
+    );
+    s.push_str(&fig10_table(&fitted.fig10, &fitted.cases));
+
+    s.push_str(&discussion(tables, table5, fig10, &t));
+    s.push_str(&fitted::section(default, fitted, damped));
+    s
+}
+
+/// Figure 10's table of one set's three cases.
+fn fig10_table(fig10: &[Run], cases: &[(&str, &str, [f64; 4]); 3]) -> String {
+    let mut s = String::new();
     let _ = writeln!(s, "| backlash | final-drive closings | rattles | Q1 [rpm] | Q2 [rad/s²] | Q3 [N·m] | Q4 | pulses of the first rattle [N·m] | later rattles: t [ms] flank, largest pulse [N·m] |");
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---|---|---|");
     for (r, (_, label, _)) in fig10.iter().zip(cases.iter()) {
@@ -612,9 +691,7 @@ fn markdown(
             dash(later, "; ")
         );
     }
-    let _ = writeln!(s);
-
-    s.push_str(&discussion(tables, table5, fig10, &t));
+    s.push('\n');
     s
 }
 

@@ -14,6 +14,7 @@ clunk-study run STUDY.toml      run a study (default: a local Dask cluster, a wo
 clunk-study check STUDY.toml    check a study file against its FMU and count its cases
 clunk-study plot STUDY.toml     redraw a study's plots from its result table
 clunk-study bench               measure cases per second (see docs/performance.md)
+clunk-study fit FIT.toml        fit parameters to the paper's clunk metrics (see docs/paper/fit/README.md)
 """
 
 
@@ -40,6 +41,15 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("study", type=Path)
     plot.add_argument("--out", type=Path)
     plot.add_argument("--fmu", type=Path)
+    fit = sub.add_parser("fit", help="fit parameters to target clunk metrics and write the result (JSON)")
+    fit.add_argument("fit", type=Path)
+    fit.add_argument("--out", type=Path, help="result file (default: FIT.result.json next to the fit file)")
+    fit.add_argument("--fmu", type=Path, help="run this .fmu instead of the fit file's")
+    fit_where = fit.add_mutually_exclusive_group()
+    fit_where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="submit to this running Dask scheduler")
+    fit_where.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    fit.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
+    fit.add_argument("--no-progress", action="store_true")
     bench = sub.add_parser(
         "bench", help="cases per second: Rust library, this runner, Dask with 1 and 2 workers, fmpy simulate_fmu"
     )
@@ -61,6 +71,8 @@ def main(argv: list[str] | None = None) -> int:
             return _check(args)
         if args.command == "plot":
             return _plot(args)
+        if args.command == "fit":
+            return _fit(args)
         from clunk_study.bench import main as bench_main
 
         return bench_main(args)
@@ -162,3 +174,31 @@ def _plot(args) -> int:
     for path in plots.draw(study, df, out):
         print(f"wrote {path}")
     return 0
+
+
+def _fit(args) -> int:
+    from clunk_study import fit, fitspec
+
+    spec = fitspec.load(args.fit, fmu_override=args.fmu)
+    out = args.out or args.fit.with_name(args.fit.stem + ".result.json")
+    n = len(spec.parameters)
+    print(
+        f"{spec.name}: {n} parameters, {len(spec.targets)} events; differential evolution of {spec.population * n} "
+        f"candidates x {spec.generations} generations, then up to {spec.polish_evaluations} Nelder-Mead evaluations",
+        file=sys.stderr,
+    )
+
+    def progress(text: str) -> None:
+        if not args.no_progress:
+            print(f"{spec.name}: {text}", file=sys.stderr, flush=True)
+
+    if args.serial:
+        result = fit.run(spec, None, out, progress)
+    else:
+        from clunk_study.execution import dask_client
+
+        with dask_client(args.scheduler, args.workers) as client:
+            result = fit.run(spec, client, out, progress)
+    print(fit.render(result))
+    print(f"wrote {out}")
+    return 0 if not result["failed"] else 1

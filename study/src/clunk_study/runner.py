@@ -204,7 +204,9 @@ class Runner:
             vrs.append(slot.value_reference)
             values.append(value)
         s = self.slave
-        for kind, (vrs, values) in by_type.items():
+        # Integers first: a selector such as parameterSet writes Real
+        # parameters, which the values set with it must then override.
+        for kind, (vrs, values) in sorted(by_type.items(), key=lambda item: item[0] != "Integer"):
             if kind == "Real":
                 s.setReal(vrs, [float(v) for v in values])
             elif kind == "Integer":
