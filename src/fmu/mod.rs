@@ -61,7 +61,8 @@ paper's Tables 3 and 4 (lash sizes, pre-damper rates, hysteresis, drags, contact
         event_indicators: Driveline::EVENT_COUNT,
     }),
     state_marker: *b"DCLKSTAT",
-    state_version: 3,
+    // 4: a slip carries the relative speed it started from.
+    state_version: 4,
 };
 
 /// Input slots of the variable table.

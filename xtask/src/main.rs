@@ -4,20 +4,24 @@
 //! - `toolchain`  install the portable Linux build's tool chain (cargo-zigbuild, zig)
 //! - `tipin`      the main job: build the FMU, simulate the paper's tip-in B through the FMI ABI
 //! - `calibrate`  fit the default inertias and stiffnesses to the paper's Table 1
-//! - `bench`      time the FMU through its C ABI against baselines
+//! - `bench`      time the FMU through its C ABI against baselines, and Model Exchange under fmpy
 //! - `report`     recompute the paper's tables and figures with the FMU
 //! - `scenarios`  write the paper's torque events as FMI cross-check input files
 //! - `ssv`        write the named parameter sets as SSP parameter-value files
+//! - `ssp`        the closed loop DrivelineClunk + EngineEcu as an SSP 1.0 archive
+//! - `cosim`      the co-simulation master: the closed loop through the FMI ABI, per anti-jerk mode
 
 mod bench;
 mod binaries;
 mod calibrate;
+mod cosim;
 mod fmu;
 mod glibc;
 mod importer;
 mod platform;
 mod report;
 mod scenario;
+mod ssp;
 mod ssv;
 mod tipin;
 mod toolchain;
@@ -39,6 +43,8 @@ fn main() -> ExitCode {
         "report" => report::run(rest),
         "scenarios" => scenario::write_input_files(rest),
         "ssv" => ssv::run(rest),
+        "ssp" => ssp::run(rest),
+        "cosim" => cosim::run(rest),
         "help" | "-h" | "--help" => {
             println!("{}", HELP);
             Ok(())
@@ -62,7 +68,12 @@ tasks:
   toolchain   install cargo-zigbuild and zig, which link the Linux binary for glibc 2.17 and newer
   tipin       build the FMU and simulate the paper's tip-in (torque B) through the FMI ABI
   calibrate   fit the default inertias and stiffnesses to the paper's Table 1
-  bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines; writes target/bench/bench.json
+  bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines, and as Model Exchange
+              under fmpy (with .venv) against Co-Simulation; writes target/bench/bench.json
+              [--reps N] repetitions (default 7), [--no-fmpy] without the fmpy runs
   report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md
   scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv
+  ssp         build both FMUs and write the closed loop as an SSP 1.0 archive target/fmu/DrivelineWithEcu.ssp
+  cosim       run the closed loop through the FMI ABI (Jacobi or Gauss-Seidel) per anti-jerk mode, event and
+              shape; prints Q1-Q4, impacts, rise time, overshoot and settling (cargo xtask cosim --help)
   ssv         write the paper-transients parameter set (parameterSet = 1) as docs/paper/paper_transients.ssv";
