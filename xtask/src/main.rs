@@ -7,6 +7,7 @@
 //! - `bench`      time the FMU through its C ABI against baselines, and Model Exchange under fmpy
 //! - `report`     recompute the paper's tables and figures with the FMU
 //! - `scenarios`  write the paper's torque events as FMI cross-check input files
+//! - `ssv`        write the named parameter sets as SSP parameter-value files
 //! - `ssp`        the closed loop DrivelineClunk + EngineEcu as an SSP 1.0 archive
 //! - `cosim`      the co-simulation master: the closed loop through the FMI ABI, per anti-jerk mode
 
@@ -21,6 +22,7 @@ mod platform;
 mod report;
 mod scenario;
 mod ssp;
+mod ssv;
 mod tipin;
 mod toolchain;
 
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
         "bench" => bench::run(rest),
         "report" => report::run(rest),
         "scenarios" => scenario::write_input_files(rest),
+        "ssv" => ssv::run(rest),
         "ssp" => ssp::run(rest),
         "cosim" => cosim::run(rest),
         "help" | "-h" | "--help" => {
@@ -72,4 +75,5 @@ tasks:
   scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv
   ssp         build both FMUs and write the closed loop as an SSP 1.0 archive target/fmu/DrivelineWithEcu.ssp
   cosim       run the closed loop through the FMI ABI (Jacobi or Gauss-Seidel) per anti-jerk mode, event and
-              shape; prints Q1-Q4, impacts, rise time, overshoot and settling (cargo xtask cosim --help)";
+              shape; prints Q1-Q4, impacts, rise time, overshoot and settling (cargo xtask cosim --help)
+  ssv         write the paper-transients parameter set (parameterSet = 1) as docs/paper/paper_transients.ssv";

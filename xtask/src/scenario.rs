@@ -131,12 +131,14 @@ pub fn set_engine_torque(inst: &mut Instance, torque_vr: u32, (torque, rate): (f
 }
 
 /// Simulates `event` (starting at `LEAD_TIME`) with communication step `dt`;
-/// parameters are set by name before initialisation.
+/// parameters are set by name before initialisation, the Integers first (the
+/// `parameterSet` selector writes Real parameters, which `reals` then override).
 pub fn run(fmu: &Fmu, event: &TorqueEvent, dt: f64, reals: &[(&str, f64)], ints: &[(&str, i32)]) -> Result<Trace, String> {
     let stop = LEAD_TIME + AFTER_EVENT;
-    let mut settings = vec![Setting::Real("clunk.windowStart", event.start)];
+    // Integers first: the `parameterSet` selector writes Real parameters, which `reals` then override.
+    let mut settings: Vec<Setting> = ints.iter().map(|&(name, v)| Setting::Integer(name, v)).collect();
+    settings.push(Setting::Real("clunk.windowStart", event.start));
     settings.extend(reals.iter().map(|&(name, v)| Setting::Real(name, v)));
-    settings.extend(ints.iter().map(|&(name, v)| Setting::Integer(name, v)));
     let mut inst = initialised(fmu, event, stop, &settings)?;
     let torque_vr = fmu.vr("engineTorque")?;
 
