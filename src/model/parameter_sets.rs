@@ -165,8 +165,8 @@ mod tests {
         // The acceptance bounds of the set: frequencies within 0.5 %, shapes
         // MAC >= 0.999 against the paper's 7-DOF column.
         let r = report(&paper_transients());
-        for m in 0..3 {
-            assert!(r.frequency_errors()[m].abs() < 0.005, "mode {}: {:.2} Hz vs {}", m + 1, r.frequencies_hz[m], TABLE1_FREQUENCIES_HZ_7DOF[m]);
+        for (m, paper_hz) in TABLE1_FREQUENCIES_HZ_7DOF.iter().enumerate() {
+            assert!(r.frequency_errors()[m].abs() < 0.005, "mode {}: {:.2} Hz vs {paper_hz}", m + 1, r.frequencies_hz[m]);
             assert!(r.mac[m] >= 0.999, "mode {}: MAC {}", m + 1, r.mac[m]);
         }
     }
