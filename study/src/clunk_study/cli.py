@@ -18,6 +18,15 @@ clunk-study fit FIT.toml        fit parameters to the paper's clunk metrics (see
 """
 
 
+def _add_execution_options(command: argparse.ArgumentParser, file_kind: str) -> None:
+    """The FMU and where the cases run, the same for `run` and `fit`."""
+    command.add_argument("--fmu", type=Path, help=f"run this .fmu instead of the {file_kind} file's")
+    where = command.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="submit to this running Dask scheduler")
+    where.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    command.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="clunk-study", description=__doc__, epilog=USAGE, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -26,11 +35,7 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a study and write its result table and plots")
     run.add_argument("study", type=Path)
     run.add_argument("--out", type=Path, help="output directory (default: next to the study file, named after the study)")
-    run.add_argument("--fmu", type=Path, help="run this .fmu instead of the study file's")
-    where = run.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="submit to this running Dask scheduler")
-    where.add_argument("--serial", action="store_true", help="run in this process, no Dask")
-    run.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
+    _add_execution_options(run, "study")
     run.add_argument("--batch-size", type=int, help="cases per Dask task (default: about 8 tasks per worker thread)")
     run.add_argument("--no-plots", action="store_true")
     run.add_argument("--no-progress", action="store_true")
@@ -44,11 +49,7 @@ def _parser() -> argparse.ArgumentParser:
     fit = sub.add_parser("fit", help="fit parameters to target clunk metrics and write the result (JSON)")
     fit.add_argument("fit", type=Path)
     fit.add_argument("--out", type=Path, help="result file (default: FIT.result.json next to the fit file)")
-    fit.add_argument("--fmu", type=Path, help="run this .fmu instead of the fit file's")
-    fit_where = fit.add_mutually_exclusive_group()
-    fit_where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="submit to this running Dask scheduler")
-    fit_where.add_argument("--serial", action="store_true", help="run in this process, no Dask")
-    fit.add_argument("--workers", type=int, help="local Dask workers (default: one per core)")
+    _add_execution_options(fit, "fit")
     fit.add_argument("--no-progress", action="store_true")
     bench = sub.add_parser(
         "bench", help="cases per second: Rust library, this runner, Dask with 1 and 2 workers, fmpy simulate_fmu"
