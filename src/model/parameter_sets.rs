@@ -109,19 +109,19 @@ pub const FITTED: [Fitted; 13] = [
 /// `docs/paper/fit/paper_transients.result.json`), ranges and reasons in [`FITTED`].
 pub fn paper_transients() -> Params {
     Params {
-        final_drive_stiffness: 1.327e8,
-        final_drive_backlash: 9.991e-5,
-        gear3_backlash: 4.39e-5,
-        input_spline_lash: 8.711e-3,
-        drive_shaft_lash: 2.945e-3,
-        clutch_k11: 8.861,
-        clutch_k12: 30.15,
-        clutch_h1: 0.2693,
-        clutch_h2: 1.038,
-        drag_input_shaft: 0.6816,
-        drag_output_shaft: 0.9418,
-        drag_differential: 0.3597,
-        contact_damping_ratio: 0.08454,
+        final_drive_stiffness: 1.507e8,
+        final_drive_backlash: 9.882e-5,
+        gear3_backlash: 6.858e-5,
+        input_spline_lash: 0.00177,
+        drive_shaft_lash: 0.0042,
+        clutch_k11: 22.53,
+        clutch_k12: 19.64,
+        clutch_h1: 0.2232,
+        clutch_h2: 4.639,
+        drag_input_shaft: 1.51,
+        drag_output_shaft: 0.3245,
+        drag_differential: 0.345,
+        contact_damping_ratio: 0.06531,
         parameter_set: ParameterSet::PaperTransients,
         ..Params::default()
     }

@@ -274,7 +274,9 @@ pub(super) fn section(default: &SetRuns, fitted: &SetRuns, damped: &Run) -> Stri
     // --- what still differs ---
     let _ = writeln!(s, "**What still differs, and why.**\n");
     let (a, b) = (&fitted.tables[0][0], &fitted.tables[0][1]);
-    let milder: Vec<String> = (0..3).filter(|&i| a.q[i] <= b.q[i]).map(|i| format!("Q{}", i + 1)).collect();
+    let milder_metrics: Vec<usize> = (0..3).filter(|&i| a.q[i] <= b.q[i]).collect();
+    let milder: Vec<String> = milder_metrics.iter().map(|i| format!("Q{}", i + 1)).collect();
+    let milder_against_paper: Vec<String> = milder_metrics.iter().map(|&i| format!("Q{} at {:.2}", i + 1, rf[0][i])).collect();
     if !milder.is_empty() {
         let open = |r: &Run| -> Vec<&str> {
             r.first_impact.map_or(Vec::new(), |f| {
@@ -303,13 +305,13 @@ pub(super) fn section(default: &SetRuns, fitted: &SetRuns, damped: &Run) -> Stri
             s,
             "- *Tip-in A is not harsher than B* in {} (the paper has A > B > C in both events; the set {} in \
              tip-out). In A {}, so the pinion has little of the gearbox behind it{}; in B {}. The fit weighs every \
-             value alike and settles for A's Q1 at {:.2} of the paper's.",
+             value alike and settles for A's {} of the paper's.",
             milder.join(", "),
             if tip_out_ordered { "keeps it" } else { "does not keep it either" },
             describe(a),
             if a.largest_is_re_impact() { ", and its largest pulse is a re-impact of the surge that follows" } else { "" },
             describe(b),
-            rf[0][0]
+            milder_against_paper.join(", ")
         );
     }
     let _ = writeln!(
@@ -324,10 +326,10 @@ pub(super) fn section(default: &SetRuns, fitted: &SetRuns, damped: &Run) -> Stri
     if !at_edge.is_empty() {
         let _ = writeln!(
             s,
-            "- *The ranges bind*: {} sit at the edges of what is plausible, which says the fit would take more \
-             free play to gather speed over, or less friction, if it were allowed; inside those ranges the paper's \
-             impacts are harder than this driveline's, most for tip-in A.",
-            at_edge.join(", ")
+            "- *The ranges bind*: {} {} at the edge of what is plausible, so the fit would go further if it were \
+             allowed; inside the ranges it found no closer set.",
+            at_edge.join(", "),
+            if at_edge.len() == 1 { "sits" } else { "sit" }
         );
     }
     let _ = writeln!(
