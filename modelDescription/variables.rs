@@ -174,19 +174,7 @@ fn overall_ratio(p: &Params) -> f64 {
 }
 
 pub static VARIABLES: &[V] = &[
-    V {
-        name: "time",
-        vr: 0,
-        causality: Causality::Independent,
-        variability: Variability::Continuous,
-        unit: "s",
-        min: None,
-        max: None,
-        description: "Simulation time",
-        access: Access::Time,
-        dependencies: Dependencies::Unstated,
-        derivative_of: None,
-    },
+    V::time(),
     // --- inputs ---------------------------------------------------------------
     V {
         name: "engineTorque",

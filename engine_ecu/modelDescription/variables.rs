@@ -107,19 +107,7 @@ const fn output(vr: u32, name: &'static str, variability: Variability, unit: &'s
 }
 
 pub static VARIABLES: &[V] = &[
-    V {
-        name: "time",
-        vr: 0,
-        causality: Causality::Independent,
-        variability: Variability::Continuous,
-        unit: "s",
-        min: None,
-        max: None,
-        description: "Simulation time",
-        access: Access::Time,
-        dependencies: Dependencies::Unstated,
-        derivative_of: None,
-    },
+    V::time(),
     // --- inputs -------------------------------------------------------------------------
     input(1, "driver.torqueDemand", TORQUE_DEMAND, -20.0, (-1000.0, 1000.0), "N.m",
         "What the pedal asks of the engine (mean torque); the ECU reads it at its task instants"),

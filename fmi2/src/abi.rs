@@ -84,7 +84,7 @@ fn call<M: Model>(c: fmi2Component, function: &str, mask: u16, f: impl FnOnce(&m
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
-            inst.state = State::Error;
+            inst.core.state = State::Error;
             inst.log(fmi2Error, &format!("{function}: internal error ({what}); the instance is now in the error state, call fmi2Reset"));
             fmi2Error
         }
@@ -544,7 +544,7 @@ pub unsafe fn get_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value
         out_pointer(value, "fmi2GetStatus", "value")?;
         let v = match kind {
             fmi2DoStepStatus => {
-                if i.state == State::StepFailed { fmi2Discard } else { fmi2OK }
+                if i.core.state == State::StepFailed { fmi2Discard } else { fmi2OK }
             }
             _ => return Err(format!("fmi2GetStatus: status kind {kind} not available (only fmi2DoStepStatus)")),
         };
@@ -559,7 +559,7 @@ pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, 
         if kind != fmi2LastSuccessfulTime {
             return Err(format!("fmi2GetRealStatus: status kind {kind} not available (only fmi2LastSuccessfulTime)"));
         }
-        unsafe { *value = i.last_successful_time };
+        unsafe { *value = i.core.last_successful_time };
         Ok(fmi2OK)
     })
 }

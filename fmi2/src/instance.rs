@@ -114,18 +114,40 @@ const TIME_MATCH_TOLERANCE: f64 = 1e-9;
 
 pub type CallResult = Result<fmi2Status, String>;
 
-pub struct Instance<M: Model> {
-    pub magic: u64,
-    pub logger: Logger,
-    pub interface: Interface,
+/// What of an instance an FMU state brings back besides the simulation: where
+/// it is in the state machine, its parameters, inputs and times.
+#[derive(Clone)]
+pub struct Core<P> {
     pub state: State,
-    pub params: M::Params,
+    pub params: P,
     pub inputs: [f64; MAX_INPUTS],
     pub input_rates: [f64; MAX_INPUTS],
     pub start_time: f64,
     pub stop_time: Option<f64>,
-    pub sim: Option<M::Simulation>,
     pub last_successful_time: f64,
+}
+
+impl<P: Default> Core<P> {
+    /// As `fmi2Instantiate` leaves it: default parameters, the inputs at their starts.
+    pub fn initial(inputs: [f64; MAX_INPUTS]) -> Self {
+        Core {
+            state: State::Instantiated,
+            params: P::default(),
+            inputs,
+            input_rates: [0.0; MAX_INPUTS],
+            start_time: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+        }
+    }
+}
+
+pub struct Instance<M: Model> {
+    pub magic: u64,
+    pub logger: Logger,
+    pub interface: Interface,
+    pub core: Core<M::Params>,
+    pub sim: Option<M::Simulation>,
     observation: Option<M::Observation>,
     /// Inputs set since the simulation last saw them.
     inputs_pending: bool,
@@ -138,14 +160,8 @@ impl<M: Model> Instance<M> {
             magic: INSTANCE_MAGIC,
             logger,
             interface,
-            state: State::Instantiated,
-            params: M::Params::default(),
-            inputs: M::variables().input_starts(),
-            input_rates: [0.0; MAX_INPUTS],
-            start_time: 0.0,
-            stop_time: None,
+            core: Core::initial(M::variables().input_starts()),
             sim: None,
-            last_successful_time: 0.0,
             observation: None,
             inputs_pending: false,
             derived: None,
@@ -154,14 +170,8 @@ impl<M: Model> Instance<M> {
 
     /// Back to the state right after `fmi2Instantiate`, keeping logging settings.
     pub fn reset(&mut self) {
-        self.state = State::Instantiated;
-        self.params = M::Params::default();
-        self.inputs = M::variables().input_starts();
-        self.input_rates = [0.0; MAX_INPUTS];
-        self.start_time = 0.0;
-        self.stop_time = None;
+        self.core = Core::initial(M::variables().input_starts());
         self.sim = None;
-        self.last_successful_time = 0.0;
         self.invalidate_caches();
         self.inputs_pending = false;
     }
@@ -185,8 +195,8 @@ impl<M: Model> Instance<M> {
     // --- state machine -------------------------------------------------------------
 
     pub fn check_state(&self, function: &str, mask: u16) -> Result<(), String> {
-        if self.state.bits() & mask == 0 {
-            return Err(format!("{function} must not be called in state {}", self.state.name()));
+        if self.core.state.bits() & mask == 0 {
+            return Err(format!("{function} must not be called in state {}", self.core.state.name()));
         }
         Ok(())
     }
@@ -216,19 +226,19 @@ impl<M: Model> Instance<M> {
             if !(tol.is_finite() && tol > 0.0) {
                 return Err(format!("fmi2SetupExperiment: tolerance {tol} must be finite and > 0"));
             }
-            let mut params = self.params.clone();
+            let mut params = self.core.params.clone();
             if let Some(message) = M::request_tolerance(&mut params, tol) {
                 self.take_parameters(params)?;
                 self.log_event(|| message);
             }
         }
-        self.start_time = start;
-        self.stop_time = stop;
+        self.core.start_time = start;
+        self.core.stop_time = stop;
         Ok(fmi2OK)
     }
 
     pub fn enter_initialization_mode(&mut self) -> CallResult {
-        self.state = State::InitializationMode;
+        self.core.state = State::InitializationMode;
         self.sim = None;
         self.observation = None;
         Ok(fmi2OK)
@@ -238,11 +248,11 @@ impl<M: Model> Instance<M> {
         self.ensure_simulation()?;
         if self.logger.is_on(Category::Events) {
             let sim = self.sim.as_ref().expect("built above");
-            let message = format!("initialised at t = {} s: {}", self.start_time, M::started(sim, &self.params));
+            let message = format!("initialised at t = {} s: {}", self.core.start_time, M::started(sim, &self.core.params));
             self.log_event(|| message);
         }
-        self.last_successful_time = self.start_time;
-        self.state = match self.interface {
+        self.core.last_successful_time = self.core.start_time;
+        self.core.state = match self.interface {
             Interface::CoSimulation => State::StepComplete,
             Interface::ModelExchange => State::EventMode,
         };
@@ -252,9 +262,9 @@ impl<M: Model> Instance<M> {
     /// Builds the simulation from the parameters if needed (initialisation mode).
     fn ensure_simulation(&mut self) -> Result<(), String> {
         if self.sim.is_none() {
-            self.validate(&self.params)?;
-            let inputs = self.input_values(self.start_time);
-            self.sim = Some(M::start(&self.params, self.start_time, &inputs)?);
+            self.validate(&self.core.params)?;
+            let inputs = self.input_values(self.core.start_time);
+            self.sim = Some(M::start(&self.core.params, self.core.start_time, &inputs)?);
             self.observation = None;
             self.inputs_pending = false;
         }
@@ -262,11 +272,11 @@ impl<M: Model> Instance<M> {
     }
 
     fn input_values(&self, reference_time: f64) -> InputValues {
-        InputValues { value: self.inputs, rate: self.input_rates, reference_time }
+        InputValues { value: self.core.inputs, rate: self.core.input_rates, reference_time }
     }
 
     pub fn terminate(&mut self) -> CallResult {
-        self.state = State::Terminated;
+        self.core.state = State::Terminated;
         Ok(fmi2OK)
     }
 
@@ -293,7 +303,7 @@ impl<M: Model> Instance<M> {
             ));
         }
         let t_end = t + h;
-        if let Some(stop) = self.stop_time
+        if let Some(stop) = self.core.stop_time
             && t_end > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0)
         {
             return Err(format!("fmi2DoStep: step to {t_end} s passes the stopTime {stop} s set in fmi2SetupExperiment"));
@@ -304,12 +314,12 @@ impl<M: Model> Instance<M> {
         let sim = self.sim.as_mut().expect("checked above");
         let result = M::advance(sim, t_end);
         let reached = M::time(sim);
-        self.last_successful_time = reached;
+        self.core.last_successful_time = reached;
         match result {
             Ok(()) => Ok(fmi2OK),
             Err(e) => {
                 // The simulation stopped at its last good time, a valid state.
-                self.state = State::StepFailed;
+                self.core.state = State::StepFailed;
                 self.log(fmi2Discard, &format!("fmi2DoStep from {t} s to {t_end} s: {e}; the state is kept at t = {reached} s"));
                 Ok(fmi2Discard)
             }
@@ -321,7 +331,7 @@ impl<M: Model> Instance<M> {
     /// The running simulation with the latest inputs, built first in
     /// initialisation mode.
     fn me_simulation(&mut self, function: &str) -> Result<&mut M::Simulation, String> {
-        if self.state == State::InitializationMode {
+        if self.core.state == State::InitializationMode {
             self.ensure_simulation()?;
         }
         self.apply_inputs()?;
@@ -380,12 +390,12 @@ impl<M: Model> Instance<M> {
 
     pub fn get_nominals(&mut self, x: &mut [f64]) -> CallResult {
         Self::check_count("fmi2GetNominalsOfContinuousStates", "nx", x.len(), self.me_info().states.len())?;
-        M::nominals(&self.params, x);
+        M::nominals(&self.core.params, x);
         Ok(fmi2OK)
     }
 
     pub fn enter_event_mode(&mut self) -> CallResult {
-        self.state = State::EventMode;
+        self.core.state = State::EventMode;
         Ok(fmi2OK)
     }
 
@@ -403,7 +413,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> CallResult {
-        self.state = State::ContinuousTimeMode;
+        self.core.state = State::ContinuousTimeMode;
         Ok(fmi2OK)
     }
 
@@ -411,7 +421,7 @@ impl<M: Model> Instance<M> {
     pub fn completed_integrator_step(&mut self) -> Result<bool, String> {
         let sim = self.me_simulation("fmi2CompletedIntegratorStep")?;
         let event = M::completed_integrator_step(sim);
-        self.last_successful_time = M::time(sim);
+        self.core.last_successful_time = M::time(sim);
         self.observation = None;
         Ok(event)
     }
@@ -422,22 +432,22 @@ impl<M: Model> Instance<M> {
         if let Some(o) = self.observation {
             return Ok(o);
         }
-        if self.state == State::InitializationMode {
+        if self.core.state == State::InitializationMode {
             self.ensure_simulation()?;
         }
         self.apply_inputs()?;
         let sim = self.sim.as_ref().ok_or("outputs are available only after initialisation")?;
-        let o = M::observe(sim, &self.params);
+        let o = M::observe(sim, &self.core.params);
         self.observation = Some(o);
         Ok(o)
     }
 
     fn derived(&mut self) -> &M::Derived {
-        self.derived.get_or_insert_with(|| M::derive(&self.params))
+        self.derived.get_or_insert_with(|| M::derive(&self.core.params))
     }
 
     pub fn time(&self) -> f64 {
-        self.sim.as_ref().map_or(self.start_time, M::time)
+        self.sim.as_ref().map_or(self.core.start_time, M::time)
     }
 
     pub fn get_real(&mut self, vrs: &[fmi2ValueReference], values: &mut [f64]) -> CallResult {
@@ -446,15 +456,15 @@ impl<M: Model> Instance<M> {
             let v = table.lookup(VarType::Real, *vr, "fmi2GetReal")?;
             *out = match v.access {
                 Access::Time => self.time(),
-                Access::Input { slot, .. } => self.inputs[slot],
-                Access::RealParam { get, .. } => get(&self.params),
+                Access::Input { slot, .. } => self.core.inputs[slot],
+                Access::RealParam { get, .. } => get(&self.core.params),
                 Access::RealCalculated(f) => {
-                    let params = self.params.clone();
+                    let params = self.core.params.clone();
                     f(self.derived(), &params)
                 }
                 Access::RealOutput(f) => {
                     let o = self.observation()?;
-                    f(&o, &self.params)
+                    f(&o, &self.core.params)
                 }
                 _ => unreachable!("a Real lookup returns Real variables"),
             };
@@ -467,7 +477,7 @@ impl<M: Model> Instance<M> {
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             let v = table.lookup(VarType::Integer, *vr, "fmi2GetInteger")?;
             *out = match v.access {
-                Access::IntParam { get, .. } => get(&self.params),
+                Access::IntParam { get, .. } => get(&self.core.params),
                 Access::IntOutput(f) => f(&self.observation()?),
                 _ => unreachable!("an Integer lookup returns Integer variables"),
             };
@@ -480,7 +490,7 @@ impl<M: Model> Instance<M> {
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             let v = table.lookup(VarType::Boolean, *vr, "fmi2GetBoolean")?;
             let b = match v.access {
-                Access::BoolParam { get, .. } => get(&self.params),
+                Access::BoolParam { get, .. } => get(&self.core.params),
                 Access::BoolOutput(f) => f(&self.observation()?),
                 _ => unreachable!("a Boolean lookup returns Boolean variables"),
             };
@@ -491,12 +501,12 @@ impl<M: Model> Instance<M> {
 
     /// May this variable be set now? (FMI 2.0 §3.2.3, §4.2.4.)
     fn check_settable(&self, v: &Variable<M>, function: &str) -> Result<(), String> {
-        let before_run = matches!(self.state, State::Instantiated | State::InitializationMode);
+        let before_run = matches!(self.core.state, State::Instantiated | State::InitializationMode);
         match v.causality {
             Causality::Input => Ok(()),
             Causality::Parameter if before_run => Ok(()),
             Causality::Parameter if v.variability == Variability::Tunable => {
-                if self.state == State::ContinuousTimeMode {
+                if self.core.state == State::ContinuousTimeMode {
                     Err(format!("{function}: the tunable parameter {} can be set in event mode, not in continuous-time mode", v.name))
                 } else {
                     Ok(())
@@ -518,10 +528,10 @@ impl<M: Model> Instance<M> {
             v.check_range(*x, "fmi2SetReal")?;
         }
         let mut candidate = None::<M::Params>;
-        let (mut inputs, mut rates, mut inputs_set) = (self.inputs, self.input_rates, false);
+        let (mut inputs, mut rates, mut inputs_set) = (self.core.inputs, self.core.input_rates, false);
         for (vr, x) in vrs.iter().zip(values) {
             match table.lookup(VarType::Real, *vr, "fmi2SetReal")?.access {
-                Access::RealParam { set, .. } => set(candidate.get_or_insert_with(|| self.params.clone()), *x),
+                Access::RealParam { set, .. } => set(candidate.get_or_insert_with(|| self.core.params.clone()), *x),
                 Access::Input { slot, .. } => {
                     inputs[slot] = *x;
                     // A new value restarts the input's interpolation from it.
@@ -536,8 +546,8 @@ impl<M: Model> Instance<M> {
             self.take_parameters(p)?;
         }
         if inputs_set {
-            self.inputs = inputs;
-            self.input_rates = rates;
+            self.core.inputs = inputs;
+            self.core.input_rates = rates;
             self.refresh_inputs();
         }
         Ok(fmi2OK)
@@ -545,7 +555,7 @@ impl<M: Model> Instance<M> {
 
     pub fn set_integer(&mut self, vrs: &[fmi2ValueReference], values: &[i32]) -> CallResult {
         let table = M::variables();
-        let mut p = self.params.clone();
+        let mut p = self.core.params.clone();
         for (vr, x) in vrs.iter().zip(values) {
             let v = table.lookup(VarType::Integer, *vr, "fmi2SetInteger")?;
             self.check_settable(v, "fmi2SetInteger")?;
@@ -562,7 +572,7 @@ impl<M: Model> Instance<M> {
 
     pub fn set_boolean(&mut self, vrs: &[fmi2ValueReference], values: &[i32]) -> CallResult {
         let table = M::variables();
-        let mut p = self.params.clone();
+        let mut p = self.core.params.clone();
         for (vr, x) in vrs.iter().zip(values) {
             let v = table.lookup(VarType::Boolean, *vr, "fmi2SetBoolean")?;
             self.check_settable(v, "fmi2SetBoolean")?;
@@ -576,10 +586,10 @@ impl<M: Model> Instance<M> {
 
     /// Takes a checked parameter set; if the simulation refuses it, nothing changes.
     fn take_parameters(&mut self, p: M::Params) -> Result<(), String> {
-        if p == self.params {
+        if p == self.core.params {
             return Ok(());
         }
-        match self.state {
+        match self.core.state {
             // Before the run starts the model is rebuilt from scratch.
             State::Instantiated | State::InitializationMode => self.sim = None,
             // A tunable parameter changed mid-run: new laws, same state.
@@ -589,7 +599,7 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        self.params = p;
+        self.core.params = p;
         self.derived = None;
         self.observation = None;
         Ok(())
@@ -597,7 +607,7 @@ impl<M: Model> Instance<M> {
 
     pub fn set_input_derivatives(&mut self, vrs: &[fmi2ValueReference], orders: &[i32], values: &[f64]) -> CallResult {
         let table = M::variables();
-        let mut new_rates = self.input_rates;
+        let mut new_rates = self.core.input_rates;
         for ((vr, order), x) in vrs.iter().zip(orders).zip(values) {
             let v = table.lookup(VarType::Real, *vr, "fmi2SetRealInputDerivatives")?;
             let Access::Input { slot, .. } = v.access else {
@@ -617,7 +627,7 @@ impl<M: Model> Instance<M> {
             }
             new_rates[slot] = *x;
         }
-        self.input_rates = new_rates;
+        self.core.input_rates = new_rates;
         self.refresh_inputs();
         Ok(fmi2OK)
     }
@@ -627,7 +637,7 @@ impl<M: Model> Instance<M> {
     /// costs the simulation one restart, not two.
     fn refresh_inputs(&mut self) {
         self.observation = None;
-        if matches!(self.state, State::Instantiated | State::InitializationMode) {
+        if matches!(self.core.state, State::Instantiated | State::InitializationMode) {
             self.sim = None;
             return;
         }

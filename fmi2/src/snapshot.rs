@@ -8,7 +8,7 @@
 //! build with another parameter layout are rejected rather than misread.
 
 use crate::fnv::{OFFSET_BASIS, fnv1a};
-use crate::instance::{Instance, Interface, State};
+use crate::instance::{Core, Instance, Interface, State};
 use crate::model::Model;
 use crate::variables::{Access, MAX_INPUTS};
 
@@ -21,13 +21,7 @@ const HEADER: usize = 8 + 4 + 4 + 8 + 8;
 pub struct Snapshot<M: Model> {
     pub magic: u64,
     pub interface: Interface,
-    pub state: State,
-    pub params: M::Params,
-    pub inputs: [f64; MAX_INPUTS],
-    pub input_rates: [f64; MAX_INPUTS],
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-    pub last_successful_time: f64,
+    pub core: Core<M::Params>,
     pub sim: Option<M::SimulationState>,
 }
 
@@ -36,13 +30,7 @@ impl<M: Model> Snapshot<M> {
         Snapshot {
             magic: SNAPSHOT_MAGIC,
             interface: inst.interface,
-            state: inst.state,
-            params: inst.params.clone(),
-            inputs: inst.inputs,
-            input_rates: inst.input_rates,
-            start_time: inst.start_time,
-            stop_time: inst.stop_time,
-            last_successful_time: inst.last_successful_time,
+            core: inst.core.clone(),
             sim: inst.sim.as_ref().map(M::snapshot),
         }
     }
@@ -58,15 +46,9 @@ impl<M: Model> Snapshot<M> {
         }
         // Rolling back under the same parameters (the usual case) keeps the
         // model built from them.
-        let reusable = inst.sim.take().filter(|_| inst.params == self.params);
-        inst.state = self.state;
-        inst.params = self.params.clone();
-        inst.inputs = self.inputs;
-        inst.input_rates = self.input_rates;
-        inst.start_time = self.start_time;
-        inst.stop_time = self.stop_time;
-        inst.last_successful_time = self.last_successful_time;
-        inst.sim = self.sim.as_ref().map(|s| M::restore(&self.params, s, reusable));
+        let reusable = inst.sim.take().filter(|_| inst.core.params == self.core.params);
+        inst.core = self.core.clone();
+        inst.sim = self.sim.as_ref().map(|s| M::restore(&self.core.params, s, reusable));
         inst.invalidate_caches();
         Ok(())
     }
@@ -77,18 +59,18 @@ impl<M: Model> Snapshot<M> {
             Interface::ModelExchange => 0,
             Interface::CoSimulation => 1,
         });
-        p.u64(u64::from(self.state.bits()));
-        p.f64(self.start_time);
-        p.f64(self.last_successful_time);
-        p.opt_f64(self.stop_time);
-        for x in self.inputs.iter().chain(&self.input_rates) {
+        p.u64(u64::from(self.core.state.bits()));
+        p.f64(self.core.start_time);
+        p.f64(self.core.last_successful_time);
+        p.opt_f64(self.core.stop_time);
+        for x in self.core.inputs.iter().chain(&self.core.input_rates) {
             p.f64(*x);
         }
         for v in M::variables().variables {
             match v.access {
-                Access::RealParam { get, .. } => p.f64(get(&self.params)),
-                Access::IntParam { get, .. } => p.f64(f64::from(get(&self.params))),
-                Access::BoolParam { get, .. } => p.f64(f64::from(u8::from(get(&self.params)))),
+                Access::RealParam { get, .. } => p.f64(get(&self.core.params)),
+                Access::IntParam { get, .. } => p.f64(f64::from(get(&self.core.params))),
+                Access::BoolParam { get, .. } => p.f64(f64::from(u8::from(get(&self.core.params)))),
                 _ => {}
             }
         }
@@ -188,24 +170,14 @@ impl<M: Model> Snapshot<M> {
         if !r.is_empty() {
             return Err("serialized state: trailing bytes".into());
         }
-        Ok(Snapshot { magic: SNAPSHOT_MAGIC, interface, state, params, inputs, input_rates, start_time, stop_time, last_successful_time, sim })
+        let core = Core { state, params, inputs, input_rates, start_time, stop_time, last_successful_time };
+        Ok(Snapshot { magic: SNAPSHOT_MAGIC, interface, core, sim })
     }
 }
 
 impl<M: Model> Clone for Snapshot<M> {
     fn clone(&self) -> Self {
-        Snapshot {
-            magic: self.magic,
-            interface: self.interface,
-            state: self.state,
-            params: self.params.clone(),
-            inputs: self.inputs,
-            input_rates: self.input_rates,
-            start_time: self.start_time,
-            stop_time: self.stop_time,
-            last_successful_time: self.last_successful_time,
-            sim: self.sim.clone(),
-        }
+        Snapshot { magic: self.magic, interface: self.interface, core: self.core.clone(), sim: self.sim.clone() }
     }
 }
 

@@ -82,6 +82,23 @@ pub struct Variable<M: Model> {
 }
 
 impl<M: Model> Variable<M> {
+    /// The independent variable, simulation time in s, at value reference 0.
+    pub const fn time() -> Self {
+        Variable {
+            name: "time",
+            vr: 0,
+            causality: Causality::Independent,
+            variability: Variability::Continuous,
+            unit: "s",
+            min: None,
+            max: None,
+            description: "Simulation time",
+            access: Access::Time,
+            dependencies: Dependencies::Unstated,
+            derivative_of: None,
+        }
+    }
+
     pub fn var_type(&self) -> VarType {
         match self.access {
             Access::Time
