@@ -2,8 +2,9 @@
 # One command for a design study on a fresh clone:
 #   bash study/run.sh docs/studies/table5.toml [clunk-study run options]
 #   bash study/run.sh check|plot|bench|fit ... (other clunk-study commands)
-#   bash study/run.sh --install                 (only build the FMU and the environment)
-# Builds target/fmu/DrivelineClunk.fmu (cargo xtask fmu) and the environment
+#   bash study/run.sh --install                 (only build the FMUs and the environment)
+# Builds both FMUs and the closed loop's archive target/fmu/DrivelineWithEcu.ssp
+# (cargo xtask ssp), and the environment
 # study/.venv from the pinned study/requirements.lock, rebuilt when the lock
 # or the Python changes, then runs clunk-study.
 set -euo pipefail
@@ -13,7 +14,7 @@ VENV="$REPO_ROOT/study/.venv"
 LOCK="$REPO_ROOT/study/requirements.lock"
 PYTHON="${PYTHON:-python3}"
 
-(cd "$REPO_ROOT" && cargo xtask fmu >&2)
+(cd "$REPO_ROOT" && cargo xtask ssp >&2)
 
 wanted="$(sha256sum "$LOCK" | cut -d' ' -f1) $("$PYTHON" --version 2>&1)"
 stamp="$VENV/.lock-installed"

@@ -9,6 +9,7 @@ import pytest
 
 from clunk_study import design, spec
 from clunk_study.errors import StudyError
+from conftest import STUDIES
 
 HEAD = """\
 [fmu]
@@ -286,12 +287,13 @@ def test_input_values_outside_the_input_range(write_study, tmp_path):
 @pytest.mark.parametrize(
     ("body", "line", "words"),
     [
-        ('[system]\nfmus = ["a.fmu", "b.fmu"]\n', 1, "[system] (several FMUs connected, or an .ssp) is not supported yet"),
-        ('[fmu]\npath = "loop.ssp"\n', 2, "an .ssp system is not supported yet"),
+        ('[system]\nfmus = ["a.fmu", "b.fmu"]\n', 1, "there is no [system] table: name the closed loop's .ssp"),
+        ('[fmu]\npath = "loop.ssp"\n', 2, "no SSP archive at"),
         ('[fmu]\npath = "missing.fmu"\n', 2, "no FMU at"),
+        ('[fmu]\npath = "@FMU@"\nssd = "SystemStructure.ssd"\n', 3, "`ssd` names a system description inside an .ssp"),
     ],
 )
-def test_systems_are_not_supported_yet(write_study, body, line, words):
+def test_what_the_fmu_table_names_is_checked(write_study, body, line, words):
     path = write_study(body + '\n[scenario]\nevent = "tipin_B"\n')
     with pytest.raises(StudyError) as e:
         spec.load(path)
@@ -311,3 +313,9 @@ def test_the_command_prints_the_error_and_exits_2(write_study):
     assert run.returncode == 2, run
     assert run.stderr.strip().startswith(f"{path}:8: unknown variable `finalDrive.backlsah`"), run.stderr
     assert not (path.parent / "study").exists(), "nothing is written for a bad study"
+
+
+@pytest.mark.parametrize("path", sorted(STUDIES.glob("*.toml")), ids=lambda p: p.stem)
+def test_every_shipped_study_file_is_valid(path):
+    study = spec.load(path)
+    assert design.cases(study), path

@@ -155,7 +155,10 @@ def _run(args) -> int:
 def _summary(study, df) -> None:
     import pandas as pd
 
-    shown = [c for c in study.parameter_columns + study.output_columns + ["clunk.Q4.label"] if c in df]
+    from clunk_study.results import q4_columns
+
+    labels = [c + ".label" for c in q4_columns(study.output_columns)]
+    shown = [c for c in study.parameter_columns + study.output_columns + labels if c in df]
     if "label" in df:
         shown.insert(0, "label")
     with pd.option_context("display.width", 160, "display.max_columns", 20, "display.precision", 4):

@@ -27,7 +27,7 @@ from distributed import Client, LocalCluster, as_completed, get_worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from clunk_study.design import Case
-from clunk_study.runner import CaseResult, LocalRunner, Runner, RunPlan, unpack
+from clunk_study.runner import CaseResult, LocalRunner, Runner, RunPlan
 
 # Batches per worker thread: enough to balance load and to show progress,
 # few enough that per-batch scheduling stays small against the FMU's work.
@@ -77,7 +77,7 @@ class StudyPlugin(WorkerPlugin):
 
     def setup(self, worker=None) -> None:
         self._directory = tempfile.mkdtemp(prefix="clunk-study-")
-        self._unpacked = unpack(self.plan.fmu_bytes, Path(self._directory))
+        self._unpacked = self.plan.unpack_into(Path(self._directory))
 
     def teardown(self, worker=None) -> None:
         with self._lock:
@@ -90,7 +90,7 @@ class StudyPlugin(WorkerPlugin):
     def runner(self) -> Runner:
         r = getattr(self._local, "runner", None)
         if r is None:
-            r = Runner(self.plan, self._unpacked)
+            r = self.plan.runner(self._unpacked)
             self._local.runner = r
             with self._lock:
                 self._runners.append(r)

@@ -65,8 +65,35 @@ def _number(text: str | None, kind: str):
     return text
 
 
-class ModelDescription:
+class NamedVariables:
+    """Lookups over `variables` (name -> Variable) and `display_units`, for an
+    FMU and for a system of FMUs alike."""
+
+    variables: dict[str, Variable]
+    display_units: dict[str, tuple[str, float, float]]
+
+    def display(self, name: str) -> tuple[str, float, float]:
+        """Label, factor and offset to show `name` in its display unit, if any."""
+        v = self.variables.get(name)
+        if v is None or not v.unit:
+            return name, 1.0, 0.0
+        if v.unit in self.display_units:
+            unit, factor, offset = self.display_units[v.unit]
+            return f"{name} [{unit}]", factor, offset
+        return f"{name} [{v.unit}]", 1.0, 0.0
+
+    def suggest(self, name: str) -> str:
+        """A hint naming the closest known variables."""
+        import difflib
+
+        close = difflib.get_close_matches(name, list(self.variables), n=3, cutoff=0.6)
+        return f"; did you mean {', '.join(close)}?" if close else ""
+
+
+class ModelDescription(NamedVariables):
     """What a study needs from an FMU: its identity and its variables by name."""
+
+    is_system = False
 
     def __init__(self, fmu_path: Path):
         self.path = Path(fmu_path)
@@ -101,22 +128,11 @@ class ModelDescription:
                 description=v.description or "",
             )
 
-    def display(self, name: str) -> tuple[str, float, float]:
-        """Label, factor and offset to show `name` in its display unit, if any."""
-        v = self.variables.get(name)
-        if v is None or not v.unit:
-            return name, 1.0, 0.0
-        if v.unit in self.display_units:
-            unit, factor, offset = self.display_units[v.unit]
-            return f"{name} [{unit}]", factor, offset
-        return f"{name} [{v.unit}]", 1.0, 0.0
-
     def inputs(self) -> list[Variable]:
         return [v for v in self.variables.values() if v.causality == "input"]
 
-    def suggest(self, name: str) -> str:
-        """A hint naming the closest known variables."""
-        import difflib
-
-        close = difflib.get_close_matches(name, list(self.variables), n=3, cutoff=0.6)
-        return f"; did you mean {', '.join(close)}?" if close else ""
+    @property
+    def event_inputs(self) -> list[str]:
+        """The input a paper torque event drives."""
+        v = self.variables.get("engineTorque")
+        return ["engineTorque"] if v is not None and v.causality == "input" else []

@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from clunk_study.results import is_q4
 from clunk_study.spec import Heatmap, Study
 
 # Bootstrap resamples of the first-order indices (their 95 % intervals).
@@ -36,7 +37,7 @@ def _scaled(study: Study, df: pd.DataFrame, column: str) -> np.ndarray:
 
 def default_plots(study: Study) -> None:
     """The plots a study gets when its file names none."""
-    numeric = [c for c in study.output_columns if c != "clunk.Q4"]
+    numeric = [c for c in study.output_columns if not is_q4(c)]
     if study.design == "grid" and len(study.parameters) >= 2 and not study.heatmaps:
         study.heatmaps.append(Heatmap(study.parameters[0].name, study.parameters[1].name, numeric))
     if study.design in ("monte-carlo", "latin-hypercube"):

@@ -43,12 +43,21 @@ def table(study: Study, cases: Sequence[Case], results: Sequence[CaseResult]) ->
             df[v.name] = pd.array([int(x) if good else pd.NA for x, good in zip(df[v.name], ok, strict=True)], dtype="Int64")
         elif v.type == "Boolean":
             df[v.name] = pd.array([bool(x) if good else pd.NA for x, good in zip(df[v.name], ok, strict=True)], dtype="boolean")
-    if "clunk.Q4" in df:
-        df["clunk.Q4.label"] = [
+    for column in q4_columns(df):
+        df[column + ".label"] = [
             (Q4_LABELS[int(x)] if 0 <= int(x) < len(Q4_LABELS) else "?") if good else ""
-            for x, good in zip(df["clunk.Q4"], ok, strict=True)
+            for x, good in zip(df[column], ok, strict=True)
         ]
     return df
+
+
+def is_q4(column: str) -> bool:
+    """`clunk.Q4`, or a system component's (`driveline.clunk.Q4`)."""
+    return column == "clunk.Q4" or column.endswith(".clunk.Q4")
+
+
+def q4_columns(columns) -> list[str]:
+    return [c for c in columns if is_q4(c)]
 
 
 def metadata(study: Study, workers: str) -> dict[str, str]:

@@ -70,6 +70,12 @@ class RunPlan:
     def output_columns(self) -> list[str]:
         return [s.name for s in self.finals] + [p[0] for p in self.peaks]
 
+    def unpack_into(self, directory: Path) -> Path:
+        return unpack(self.fmu_bytes, directory)
+
+    def runner(self, unpacked: Path) -> Runner:
+        return Runner(self, unpacked)
+
 
 @dataclass
 class CaseResult:
@@ -96,6 +102,17 @@ def unpack(fmu_bytes: bytes, directory: Path) -> Path:
     return target
 
 
+def fmi_callbacks(log) -> fmi2CallbackFunctions:
+    """FMI callbacks whose logger calls `log(env, instance, status, category, message)`
+    (fmpy's proxy formats the message); keep the returned object alive as long as the instance."""
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks
+
+
 def _array(ctype, values):
     return (ctype * len(values))(*values)
 
@@ -107,12 +124,7 @@ class Runner:
         self.plan = plan
         self.unpacked = Path(unpacked)
         self.messages: list[str] = []
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = self._logger
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        addLoggerProxy(ctypes.byref(self._callbacks))
+        self._callbacks = fmi_callbacks(self._log)
         self.slave: FMU2Slave | None = None
         self._instantiate()
         binary = self.unpacked / "binaries" / fmpy.platform / (plan.model_identifier + fmpy.sharedLibraryExtension)
@@ -306,11 +318,11 @@ class Runner:
 
 
 class LocalRunner:
-    """A runner in this process, on an FMU unpacked into a directory of its own."""
+    """A runner in this process, on an FMU (or a system's FMUs) unpacked into a directory of its own."""
 
     def __init__(self, plan: RunPlan):
         self._dir = tempfile.TemporaryDirectory(prefix="clunk-study-")
-        self.runner = Runner(plan, unpack(plan.fmu_bytes, Path(self._dir.name)))
+        self.runner = plan.runner(plan.unpack_into(Path(self._dir.name)))
 
     def __enter__(self) -> Runner:
         return self.runner

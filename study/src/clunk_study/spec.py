@@ -12,6 +12,8 @@ from pathlib import Path
 from clunk_study.errors import Problem, StudyError
 from clunk_study.model import ModelDescription, Variable
 from clunk_study.scenario import EVENT_NAMES, PaperEvent, read_input_file
+from clunk_study.system import DEFAULT_SSD, SystemDescription
+from clunk_study.system_runner import COUPLINGS
 from clunk_study.tomlsource import KeyLines
 
 DESIGN_KINDS = ("grid", "monte-carlo", "latin-hypercube", "cases")
@@ -27,8 +29,8 @@ DEFAULT_OUTPUTS = ("clunk.Q1", "clunk.Q2", "clunk.Q3", "clunk.Q4", "clunk.impact
 _KNOWN = {
     (): {"study", "fmu", "system", "scenario", "constants", "parameters", "design", "case", "outputs", "plots"},
     ("study",): {"name", "description"},
-    ("fmu",): {"path"},
-    ("scenario",): {"input", "event", "event_start", "step", "stop_time"},
+    ("fmu",): {"path", "ssd"},
+    ("scenario",): {"input", "event", "event_start", "step", "stop_time", "coupling"},
     ("design",): {"kind", "samples", "seed"},
     ("outputs",): {"final", "peak_from", *PEAK_KINDS},
     ("plots",): {"heatmap", "histogram", "sensitivity", "bars"},
@@ -92,10 +94,11 @@ class Study:
     text: str
     name: str
     description: str
-    model: ModelDescription
+    model: ModelDescription | SystemDescription
     signals: dict[str, object]
     step: float
     stop_time: float
+    coupling: str
     constants: dict[str, object]
     design: str
     samples: int | None
@@ -186,6 +189,7 @@ def load(path: Path | str, fmu_override: Path | None = None) -> Study:
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
         check.add(("study", "name"), f"the study name must be letters, digits, `_`, `-` or `.`, got {name!r}")
     signals, step, stop_time = _scenario(doc.get("scenario", {}), path, model, check)
+    coupling = _coupling(doc.get("scenario", {}), model, check)
     constants = _constants(doc.get("constants", {}), model, check)
     design, samples, seed = _design(doc.get("design", {}), doc, check)
     parameters = _parameters(doc.get("parameters", {}), model, design, check)
@@ -202,6 +206,7 @@ def load(path: Path | str, fmu_override: Path | None = None) -> Study:
         signals=signals,
         step=step,
         stop_time=stop_time,
+        coupling=coupling,
         constants=constants,
         design=design,
         samples=samples,
@@ -221,10 +226,7 @@ def load(path: Path | str, fmu_override: Path | None = None) -> Study:
 
 def _model(doc: dict, path: Path, check: _Checker, fmu_override: Path | None) -> ModelDescription | None:
     if "system" in doc:
-        check.add(
-            ("system",),
-            "[system] (several FMUs connected, or an .ssp) is not supported yet: name one FMU with [fmu] path",
-        )
+        check.add(("system",), "there is no [system] table: name the closed loop's .ssp archive with [fmu] path")
         return None
     fmu = doc.get("fmu", {})
     if fmu_override is not None:
@@ -238,8 +240,9 @@ def _model(doc: dict, path: Path, check: _Checker, fmu_override: Path | None) ->
     else:
         fmu_path = (path.parent / fmu["path"]).resolve()
     if fmu_path.suffix.lower() == ".ssp":
-        check.add(("fmu", "path"), f"{fmu_path.name}: an .ssp system is not supported yet; name one .fmu")
-        return None
+        return _system(fmu, fmu_path, check)
+    if "ssd" in fmu:
+        check.add(("fmu", "ssd"), "`ssd` names a system description inside an .ssp archive; this path is an .fmu")
     if not fmu_path.is_file():
         check.add(("fmu", "path"), f"no FMU at {fmu_path} (build it with `cargo xtask fmu`)")
         return None
@@ -252,6 +255,39 @@ def _model(doc: dict, path: Path, check: _Checker, fmu_override: Path | None) ->
         check.add(("fmu", "path"), f"{fmu_path.name} is FMI {model.fmi_version}; only FMI 2.0 is supported")
         return None
     return model
+
+
+def _system(fmu: dict, ssp_path: Path, check: _Checker) -> SystemDescription | None:
+    if not ssp_path.is_file():
+        check.add(("fmu", "path"), f"no SSP archive at {ssp_path} (build it with `cargo xtask ssp`)")
+        return None
+    ssd = fmu.get("ssd", DEFAULT_SSD)
+    if not isinstance(ssd, str):
+        check.add(("fmu", "ssd"), f"[fmu] ssd must be a string, got {ssd!r}")
+        return None
+    try:
+        system = SystemDescription(ssp_path, ssd)
+    except KeyError:
+        check.add(("fmu", "ssd"), f"{ssp_path.name} has no system description {ssd}")
+        return None
+    except Exception as e:
+        check.add(("fmu", "path"), f"{ssp_path}: not a readable SSP archive: {e}")
+        return None
+    for c in system.components:
+        if c.model.fmi_version != "2.0":
+            check.add(("fmu", "path"), f"component {c.name} is FMI {c.model.fmi_version}; only FMI 2.0 is supported")
+            return None
+    return system
+
+
+def _coupling(table: dict, model, check: _Checker) -> str:
+    coupling = table.get("coupling", COUPLINGS[0])
+    if "coupling" in table and not model.is_system:
+        check.add(("scenario", "coupling"), "`coupling` belongs to a system (.ssp); this study runs one FMU")
+    elif coupling not in COUPLINGS:
+        check.add(("scenario", "coupling"), f"unknown coupling {coupling!r}; known: {', '.join(COUPLINGS)}")
+        coupling = COUPLINGS[0]
+    return coupling
 
 
 def _scenario(table: dict, path: Path, model: ModelDescription, check: _Checker):
@@ -269,10 +305,11 @@ def _scenario(table: dict, path: Path, model: ModelDescription, check: _Checker)
             start = check.number(("scenario", "event_start"), table["event_start"], "event_start [s]") or start
         if event not in EVENT_NAMES:
             check.add(("scenario", "event"), f"unknown paper event {event!r}; known: {', '.join(EVENT_NAMES)}")
-        elif "engineTorque" not in model.variables or model.variables["engineTorque"].causality != "input":
-            check.add(("scenario", "event"), "a paper event drives the input `engineTorque`, which this FMU lacks")
+        elif len(model.event_inputs) != 1:
+            lacks = "a system input connector (the driver demand)" if model.is_system else "the input `engineTorque`"
+            check.add(("scenario", "event"), f"a paper event drives {lacks}, which {model.model_name} lacks")
         else:
-            signals["engineTorque"] = PaperEvent(event, start)
+            signals[model.event_inputs[0]] = PaperEvent(event, start)
             default_stop = start + PAPER_STOP_TIME - PAPER_EVENT_START
     else:
         if "event_start" in table:
@@ -285,8 +322,15 @@ def _scenario(table: dict, path: Path, model: ModelDescription, check: _Checker)
             names, columns, last_time = [], {}, None
         for name in names:
             v = model.variables.get(name)
-            if v is None or v.causality != "input":
-                what = "not a variable of the FMU" if v is None else f"not an input (it is {v.causality})"
+            free = v is not None and v.causality == "input" and v in model.inputs()
+            if not free:
+                what = (
+                    "not a variable of the FMU"
+                    if v is None
+                    else "an input a connection drives"
+                    if v.causality == "input"
+                    else f"not an input (it is {v.causality})"
+                )
                 check.add(("scenario", "input"), f"input file column `{name}` is {what}{model.suggest(name)}")
                 continue
             for x in columns[name].values:
@@ -545,8 +589,18 @@ def _cases(entries, model: ModelDescription, design: str, check: _Checker) -> li
     return cases
 
 
+def default_outputs(model) -> list[str]:
+    """The clunk metrics: of the FMU, or of the system's component that has them."""
+    if not model.is_system:
+        return list(DEFAULT_OUTPUTS)
+    for c in model.components:
+        if all(name in c.model.variables for name in DEFAULT_OUTPUTS):
+            return [f"{c.name}.{name}" for name in DEFAULT_OUTPUTS]
+    return []
+
+
 def _outputs(table: dict, model: ModelDescription, check: _Checker):
-    final_names = table.get("final", list(DEFAULT_OUTPUTS))
+    final_names = table.get("final", default_outputs(model))
     finals, peaks = [], []
     if not isinstance(final_names, list):
         check.add(("outputs", "final"), "final must be a list of variable names")
