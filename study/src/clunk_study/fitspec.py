@@ -100,6 +100,9 @@ def load(path: Path | str, fmu_override: Path | None = None) -> Fit:
     if check.problems:
         raise StudyError(path, check.problems)
     model = spec._model(doc, path, check, fmu_override)
+    if model is not None and model.is_system:
+        check.add(("fmu", "path"), "a fit runs one FMU; closed loops (.ssp) are for `clunk-study run`")
+        model = None
     if model is None:
         raise StudyError(path, check.problems)
 
