@@ -42,6 +42,18 @@ impl Plant {
         }
     }
 
+    /// Rate of change of `|R_DF F_D|` at `(t, y)` moving along `dy` [N·m/s].
+    /// Within the current modes the load is linear in the state, so a
+    /// difference quotient along the derivative is exact up to round-off
+    /// (away from the load's zero, where the contact opens: an event of its own).
+    pub fn pulse_torque_rate(&self, y: &[f64; N_STATES], dy: &[f64; N_STATES]) -> f64 {
+        let torque = |y: &[f64; N_STATES]| (self.driveline.lash_load(FINAL_DRIVE, y, &self.modes) * self.final_drive_radius).abs();
+        // A time step small against the pulse (0.1 ms) and large against round-off.
+        let dt = 1e-7;
+        let ahead: [f64; N_STATES] = std::array::from_fn(|i| y[i] + dt * dy[i]);
+        (torque(&ahead) - torque(y)) / dt
+    }
+
     /// Samples the clunk metrics at a step end. The final-drive load is the
     /// one the outputs report (`Loads::element`), so under element damping its
     /// contact damper is in Q3 as it is in `torque.finalDrive`.

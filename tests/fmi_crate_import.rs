@@ -64,7 +64,8 @@ fn the_model_description_parses_with_the_fmi_schema() {
     assert_eq!(cs.model_identifier, MODEL_IDENTIFIER);
     let me = md.model_exchange.as_ref().expect("a Model Exchange interface");
     assert_eq!(me.model_identifier, MODEL_IDENTIFIER, "one binary for both interfaces");
-    assert_eq!(md.num_event_indicators(), 13);
+    // The 13 switching functions and the impact pulse's turning points.
+    assert_eq!(md.num_event_indicators(), 14);
     for name in ["engineTorque", "roadDragTorque", "speed.engine", "torque.finalDrive", "inertia.engine"] {
         value_reference(&import, name);
     }

@@ -11,7 +11,7 @@ pub mod variables;
 
 use clunk_fmi2::{DefaultExperiment, Description, EventUpdate, InputValues, Model, ModelExchangeInfo};
 
-use crate::model::{Driveline, Inputs, Params};
+use crate::model::{Inputs, Params};
 use crate::simulation::{Observation, Simulation, SimulationState};
 
 pub use clunk_fmi2::types;
@@ -42,10 +42,12 @@ and drive-shaft spline lashes, the 3rd-gear and final-drive backlashes, transaxl
 5 % modal damping. Co-Simulation with an internal adaptive integrator (RK4(3) by default, Dormand&ndash;Prince 5(4)
 with <code>solver.method</code> = 1) that locates every contact and stage switch. Inputs may be ramped inside a step with <code>fmi2SetRealInputDerivatives</code> (order 1).</p>
 <p>Model Exchange: 13 continuous states (the six element deflections, the seven body speeds) with nominal values
-sized to each; 13 event indicators, the exact contact model's switching functions (each lash flank, each clutch stage
-boundary, clutch stick/slip). The contact modes and stick/slip are discrete states updated in event mode; impacts and
-the clunk metrics are updated at events and completed integrator steps. The smoothed contact model needs no events
-(its indicators stay at 1).</p>
+sized to each; 14 event indicators: the exact contact model's 13 switching functions (each lash flank, each clutch
+stage boundary, clutch stick/slip), and the final drive's impact pulse (its first maximum, and its turn where the
+contact holds). The contact modes and stick/slip are discrete states updated in event mode; impacts and the clunk
+metrics are updated at events and completed integrator steps, and the pulse's indicator makes Q1 and Q3 independent
+of where the host's steps fall. The smoothed contact model has no switching functions (their indicators stay at
+1).</p>
 <p>Angles are in rad, lashes are <em>half</em> the total free play (contact when |d| &gt; b). Integer contact
 outputs: -1 coast flank, 0 free, +1 drive flank.</p>
 <p>Two named parameter sets, chosen with <code>parameterSet</code>: 0 the calibrated defaults (the paper's Table 1;
@@ -58,7 +60,7 @@ paper's Tables 3 and 4 (lash sizes, pre-damper rates, hysteresis, drags, contact
     model_exchange: Some(ModelExchangeInfo {
         states: variables::STATES,
         derivatives: variables::DERIVATIVES,
-        event_indicators: Driveline::EVENT_COUNT,
+        event_indicators: model_exchange::EVENT_INDICATORS,
     }),
     state_marker: *b"DCLKSTAT",
     // 4: a slip carries the relative speed it started from.

@@ -8,10 +8,32 @@
 
 use clunk_fmi2::EventUpdate;
 
-use crate::model::Params;
+use crate::metrics::PulsePhase;
 use crate::model::driveline::N_STATES;
+use crate::model::{Driveline, Params};
 use crate::simulation::Simulation;
 use crate::solver::{HybridSystem, MAX_EVENTS};
+
+/// The event indicator of the final drive's impact pulse, after the switching
+/// functions: a host that samples the pulse only at its own steps (an output
+/// grid of milliseconds, against a pulse of 0.1–0.2 ms) is stopped at the
+/// pulse's first maximum and at its turn after it, where Q1 and Q3 are read.
+pub const PULSE_INDICATOR: usize = Driveline::EVENT_COUNT;
+pub const EVENT_INDICATORS: usize = PULSE_INDICATOR + 1;
+
+/// The impact pulse's indicator: while the pulse rises, the rate of
+/// `|R_DF F_D|` (it crosses zero at the first maximum); while it falls, minus
+/// that rate (it crosses zero where the contact holds and the torque turns up
+/// again); 1 with no pulse open.
+fn pulse_indicator(sim: &Simulation) -> f64 {
+    let (t, y) = (sim.solver.t, &sim.solver.y);
+    let sign = match sim.plant.metrics.pulse_phase(t) {
+        PulsePhase::Closed => return 1.0,
+        PulsePhase::Rising => 1.0,
+        PulsePhase::Falling => -1.0,
+    };
+    sign * sim.plant.pulse_torque_rate(y, &derivative(sim))
+}
 
 pub fn continuous_states(sim: &Simulation, x: &mut [f64]) {
     x.copy_from_slice(sim.state());
@@ -50,12 +72,13 @@ fn switching(sim: &Simulation) -> ([f64; MAX_EVENTS], [f64; MAX_EVENTS], usize) 
     (g, s, n)
 }
 
-/// The smoothed contact model has no switching functions; its indicators stay
-/// at 1 and never cross.
+/// The smoothed contact model has no switching functions; their indicators
+/// stay at 1 and never cross. The impact pulse's is there in both models.
 pub fn event_indicators(sim: &mut Simulation, z: &mut [f64]) {
     let (g, _, n) = switching(sim);
     z.fill(1.0);
     z[..n].copy_from_slice(&g[..n]);
+    z[PULSE_INDICATOR] = pulse_indicator(sim);
 }
 
 /// The first switching function whose sign disagrees with the modes, among
@@ -84,15 +107,19 @@ pub fn nominals(params: &Params, x: &mut [f64]) {
 /// metrics see the event.
 pub fn update_discrete_states(sim: &mut Simulation) -> EventUpdate {
     let (t, y) = (sim.solver.t, sim.solver.y);
+    let pulse_turned = pulse_indicator(sim) < 0.0;
     let mut switched = [false; MAX_EVENTS];
     while let Some(index) = crossed(sim, &switched) {
         sim.plant.on_event(t, &y, index);
         sim.solver.stats.events += 1;
         switched[index] = true;
     }
-    if switched.contains(&true) {
+    if switched.contains(&true) || pulse_turned {
         let dy = derivative(sim);
         sim.plant.on_step_with_derivative(t, &y, &dy);
+        if pulse_turned {
+            sim.plant.metrics.pulse_turned(t);
+        }
         sim.solver.invalidate_derivative();
     }
     EventUpdate::default()
@@ -106,5 +133,5 @@ pub fn completed_integrator_step(sim: &mut Simulation) -> bool {
     let dy = derivative(sim);
     sim.plant.on_step_with_derivative(t, &y, &dy);
     sim.solver.stats.accepted_steps += 1;
-    crossed(sim, &[false; MAX_EVENTS]).is_some()
+    crossed(sim, &[false; MAX_EVENTS]).is_some() || pulse_indicator(sim) < 0.0
 }

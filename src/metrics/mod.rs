@@ -59,6 +59,18 @@ impl ImpactNature {
     }
 }
 
+/// Where the open impact pulse stands, for a host that samples the pulse only
+/// at its own steps and must be told where its turning points are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PulsePhase {
+    /// No pulse open at this time.
+    Closed,
+    /// Rising towards its first maximum.
+    Rising,
+    /// Past its maximum, falling.
+    Falling,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClunkMetrics {
     pub window_start: f64,
@@ -146,6 +158,28 @@ impl ClunkMetrics {
         self.pulse_end = t + self.impact_window;
         self.pulse_torque = -1.0;
         self.pulse_falling = false;
+    }
+
+    /// The phase of the impact pulse at `t`.
+    pub fn pulse_phase(&self, t: f64) -> PulsePhase {
+        match (t <= self.pulse_end, self.pulse_falling) {
+            (false, _) => PulsePhase::Closed,
+            (true, false) => PulsePhase::Rising,
+            (true, true) => PulsePhase::Falling,
+        }
+    }
+
+    /// The pulse turned at `t`, where it was just sampled: a rising pulse has
+    /// reached its first maximum and falls from now on; a falling one has
+    /// reached its minimum with the contact held, and ends. A host's event
+    /// locates these instants (Model Exchange), so the pulse's extremes do not
+    /// depend on where its steps fall.
+    pub fn pulse_turned(&mut self, t: f64) {
+        match self.pulse_phase(t) {
+            PulsePhase::Closed => {}
+            PulsePhase::Rising => self.pulse_falling = true,
+            PulsePhase::Falling => self.pulse_end = f64::NEG_INFINITY,
+        }
     }
 
     pub fn q1(&self) -> f64 {
@@ -344,5 +378,42 @@ mod tests {
         let mut bad = m.to_array();
         bad[8] = 0.5;
         assert_eq!(ClunkMetrics::from_array(&bad), None);
+    }
+
+    #[test]
+    fn a_pulse_sampled_only_at_its_turning_points_reads_as_finely_sampled() {
+        // The coast-flank pulse of the test above, sampled as a Model Exchange
+        // host with a 1 ms grid does: at the closing, at the first maximum and
+        // the minimum after it (the pulse indicator's events), and 1 ms on.
+        let w = std::f64::consts::PI / 1e-4;
+        let signal = |t: f64| {
+            let s = t - 0.3;
+            let c = 1.0 - (w * s).cos();
+            (2600.0 + 15.0 * c + 2e4 * s, 0.0, -(60.0 * c + 4e4 * s))
+        };
+        let mut fine = ClunkMetrics::new(0.0, 0.005);
+        fine.impact(0.3, -1);
+        feed(&mut fine, 0.3, 0.31, signal);
+        let mut coarse = ClunkMetrics::new(0.0, 0.005);
+        coarse.impact(0.3, -1);
+        let sample = |m: &mut ClunkMetrics, t: f64| {
+            let (s, a, q) = signal(t);
+            m.sample(t, s, a, q);
+        };
+        sample(&mut coarse, 0.3);
+        assert_eq!(coarse.pulse_phase(0.3), PulsePhase::Rising);
+        // |torque| = 60 (1 - cos w s) + 4e4 s peaks where 60 w sin(w s) = -4e4, just after the half period.
+        let peak = 0.3 + (std::f64::consts::PI + (4e4 / (60.0 * w)).asin()) / w;
+        sample(&mut coarse, peak);
+        coarse.pulse_turned(peak);
+        assert_eq!(coarse.pulse_phase(peak), PulsePhase::Falling);
+        let trough = 0.3 + (2.0 * std::f64::consts::PI - (4e4 / (60.0 * w)).asin()) / w;
+        sample(&mut coarse, trough);
+        coarse.pulse_turned(trough);
+        assert_eq!(coarse.pulse_phase(trough), PulsePhase::Closed);
+        sample(&mut coarse, trough + 1e-3);
+        // The fine grid brackets the peak within 10 µs (0.05 % of its torque).
+        assert!((coarse.q3() - fine.q3()).abs() < 0.1, "{} against {}", coarse.q3(), fine.q3());
+        assert!((coarse.q1() - fine.q1()).abs() < 0.1, "{} against {}", coarse.q1(), fine.q1());
     }
 }

@@ -21,7 +21,7 @@ RPM_PER_RAD_S = 30.0 / np.pi
 
 
 @functools.cache
-def run(fmu_dir: str, scenario: str, fmi_type: str) -> np.ndarray:
+def run(fmu_dir: str, scenario: str, fmi_type: str, output_interval: float = 1e-5) -> np.ndarray:
     common = dict(
         input=read_csv(str(SCENARIOS / f"{scenario}_in.csv")),
         stop_time=STOP_TIME,
@@ -31,10 +31,14 @@ def run(fmu_dir: str, scenario: str, fmi_type: str) -> np.ndarray:
     if fmi_type == "CoSimulation":
         # 0.1 ms steps: a small part of the 50 ms ramp, as the other fmpy tests use.
         return fmpy.simulate_fmu(fmu_dir, fmi_type="CoSimulation", output_interval=1e-4, **common)
-    # Output every 10 µs: the host's completed steps are where the metrics
-    # sample the contact pulses (0.1-0.2 ms long) between events.
+    # By default output every 10 µs, for the speed traces compared below.
     return fmpy.simulate_fmu(
-        fmu_dir, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-6, output_interval=1e-5, **common
+        fmu_dir,
+        fmi_type="ModelExchange",
+        solver="CVode",
+        relative_tolerance=1e-6,
+        output_interval=output_interval,
+        **common,
     )
 
 
@@ -56,9 +60,25 @@ def test_the_model_description_offers_both_interfaces(model_description):
     me, cs = model_description.modelExchange, model_description.coSimulation
     assert me is not None and cs is not None
     assert me.modelIdentifier == cs.modelIdentifier == "DrivelineClunk"
-    assert model_description.numberOfEventIndicators == 13
+    # The 13 switching functions and the impact pulse's turning points.
+    assert model_description.numberOfEventIndicators == 14
     states = [d.variable.derivative.name for d in model_description.derivatives]
     assert len(states) == 13 and states[0] == "clutch.deflection" and states[-1] == "speed.wheels"
+
+
+@pytest.mark.parametrize("scenario", ["tipin_B", "tipout_B"])
+def test_the_clunk_metrics_do_not_depend_on_the_host_s_output_grid(fmu_dir, scenario):
+    # fmpy completes a step only at output points: 1 ms apart here, against a
+    # contact pulse of 0.1-0.2 ms. The pulse's event indicator stops the host at
+    # the pulse's first maximum and its turn, where Q1 and Q3 are read.
+    cs = run(fmu_dir, scenario, "CoSimulation")
+    me = run(fmu_dir, scenario, "ModelExchange", 1e-3)
+    # 5 %: the bound on Q3; the host's own error moves Q1 and Q3 by up
+    # to 1.6 % at a 10 µs output grid (test above), the trajectories being
+    # integrated by different methods.
+    for metric in ("clunk.Q1", "clunk.Q3"):
+        assert me[metric][-1] == pytest.approx(cs[metric][-1], rel=0.05), metric
+    assert me["clunk.Q4"][-1] == cs["clunk.Q4"][-1], "Q4"
 
 
 def test_the_smoothed_contact_model_runs_without_events(fmu_dir):
