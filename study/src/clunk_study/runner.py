@@ -117,7 +117,36 @@ def _array(ctype, values):
     return (ctype * len(values))(*values)
 
 
-class Runner:
+class CaseRunner:
+    """Runs a case and records how it went; a failed FMI call fails the case,
+    not the study. Subclasses hold the instances: `_run` runs one case and
+    returns its outputs, `_recover` readies the instances after a failure."""
+
+    plan: RunPlan
+    messages: list[str]
+
+    def run(self, index: int, settings: dict[str, object]) -> CaseResult:
+        start = time.perf_counter()
+        self.messages.clear()
+        status, message = "ok", ""
+        try:
+            outputs = self._run(settings)
+        except (FMICallException, FmiStatusError) as e:
+            status = STATUS_NAMES.get(e.status, "error")
+            outputs = [math.nan] * len(self.plan.output_columns)
+            log = [m for m in self.messages if not m.startswith("[ok]")][-MAX_MESSAGES:]
+            message = str(e) + ("; " + " | ".join(log) if log else "")
+            self._recover()
+        return CaseResult(index, outputs, status, message, time.perf_counter() - start)
+
+    def _run(self, settings: dict[str, object]) -> list:
+        raise NotImplementedError
+
+    def _recover(self) -> None:
+        raise NotImplementedError
+
+
+class Runner(CaseRunner):
     """One FMU instance running case after case."""
 
     def __init__(self, plan: RunPlan, unpacked: Path):
@@ -185,20 +214,6 @@ class Runner:
             with contextlib.suppress(Exception):
                 self.slave.freeInstance()
             self.slave = None
-
-    def run(self, index: int, settings: dict[str, object]) -> CaseResult:
-        start = time.perf_counter()
-        self.messages.clear()
-        status, message = "ok", ""
-        try:
-            outputs = self._run(settings)
-        except (FMICallException, FmiStatusError) as e:
-            status = STATUS_NAMES.get(e.status, "error")
-            outputs = [math.nan] * len(self.plan.output_columns)
-            log = [m for m in self.messages if not m.startswith("[ok]")][-MAX_MESSAGES:]
-            message = str(e) + ("; " + " | ".join(log) if log else "")
-            self._recover()
-        return CaseResult(index, outputs, status, message, time.perf_counter() - start)
 
     def _recover(self) -> None:
         """After a failed call the instance is reset for the next case, or made anew."""

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +25,7 @@ from pathlib import Path
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from clunk_study.runner import MAX_MESSAGES, STATUS_NAMES, CaseResult, FmiStatusError, Slot, fmi_callbacks
+from clunk_study.runner import STATUS_NAMES, CaseRunner, FmiStatusError, Slot, fmi_callbacks
 from clunk_study.scenario import Schedule
 
 COUPLINGS = ("gauss-seidel", "jacobi")
@@ -95,7 +94,7 @@ _GET = {"Real": "getReal", "Integer": "getInteger", "Enumeration": "getInteger",
 _SET = {"Real": "setReal", "Integer": "setInteger", "Enumeration": "setInteger", "Boolean": "setBoolean"}
 
 
-class SystemRunner:
+class SystemRunner(CaseRunner):
     """One instance per component, running case after case."""
 
     def __init__(self, plan: SystemPlan, unpacked: Path):
@@ -131,20 +130,6 @@ class SystemRunner:
             with contextlib.suppress(Exception):
                 s.freeInstance()
         self.slaves = []
-
-    def run(self, index: int, settings: dict[str, object]) -> CaseResult:
-        start = time.perf_counter()
-        self.messages.clear()
-        status, message = "ok", ""
-        try:
-            outputs = self._run(settings)
-        except (FMICallException, FmiStatusError) as e:
-            status = STATUS_NAMES.get(getattr(e, "status", 3), "error")
-            outputs = [math.nan] * len(self.plan.output_columns)
-            log = [m for m in self.messages if not m.startswith("[ok]")][-MAX_MESSAGES:]
-            message = str(e) + ("; " + " | ".join(log) if log else "")
-            self._recover()
-        return CaseResult(index, outputs, status, message, time.perf_counter() - start)
 
     def _recover(self) -> None:
         try:
