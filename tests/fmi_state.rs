@@ -441,6 +441,15 @@ fn a_serialized_state_of_another_format_version_or_layout_is_refused() {
     b[INSTANCE_STATE_AT].copy_from_slice(&0x200u64.to_le_bytes());
     let e = fmu.try_deserialize(&reseal(b)).expect_err("an unknown instance state accepted");
     assert!(e.contains("unknown instance state"), "{e}");
+
+    // A Co-Simulation instance is never saved in a fatal state, nor in a state
+    // of the Model Exchange machine (event mode 0x80, continuous time 0x100).
+    for state in [0x40u64, 0x80, 0x100] {
+        let mut b = bytes.clone();
+        b[INSTANCE_STATE_AT].copy_from_slice(&state.to_le_bytes());
+        let e = fmu.try_deserialize(&reseal(b)).expect_err(&format!("instance state {state:#x} accepted"));
+        assert!(e.contains("cannot have been saved in state"), "{e}");
+    }
 }
 
 #[test]

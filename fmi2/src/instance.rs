@@ -57,6 +57,15 @@ impl State {
     pub fn bits(self) -> u16 {
         self as u16
     }
+    /// Whether `fmi2GetFMUstate` can be called in this state of an instance of
+    /// `interface`: a state of the other interface's machine, or `Fatal`, cannot.
+    pub fn can_be_saved_in(self, interface: Interface) -> bool {
+        use State::*;
+        match interface {
+            Interface::CoSimulation => matches!(self, Instantiated | InitializationMode | StepComplete | StepFailed | Terminated | Error),
+            Interface::ModelExchange => matches!(self, Instantiated | InitializationMode | EventMode | ContinuousTimeMode | Terminated | Error),
+        }
+    }
     pub fn from_bits(b: u16) -> Option<State> {
         ALL_STATES.into_iter().find(|s| s.bits() == b)
     }

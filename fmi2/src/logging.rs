@@ -86,9 +86,6 @@ impl Logger {
         Logger { callbacks, instance_name, enabled }
     }
 
-    pub fn instance_name(&self) -> &CString {
-        &self.instance_name
-    }
 
     #[inline]
     pub fn is_on(&self, category: Category) -> bool {

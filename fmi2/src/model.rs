@@ -54,14 +54,6 @@ pub struct InputValues {
     pub reference_time: f64,
 }
 
-impl InputValues {
-    /// Input `slot` at time `t`, linear from the reference time.
-    #[inline]
-    pub fn at(&self, slot: usize, t: f64) -> f64 {
-        self.value[slot] + self.rate[slot] * (t - self.reference_time)
-    }
-}
-
 /// What happened in an event-mode update (`fmi2NewDiscreteStates`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EventUpdate {

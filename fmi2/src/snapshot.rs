@@ -129,6 +129,9 @@ impl<M: Model> Snapshot<M> {
             _ => return Err("serialized state: unknown interface".into()),
         };
         let state = u16::try_from(r.u64()?).ok().and_then(State::from_bits).ok_or("serialized state: unknown instance state")?;
+        if !state.can_be_saved_in(interface) {
+            return Err(format!("serialized state: a {interface:?} instance cannot have been saved in state {}", state.name()));
+        }
         let start_time = r.f64()?;
         let last_successful_time = r.f64()?;
         let stop_time = r.opt_f64()?;

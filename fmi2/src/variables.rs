@@ -160,7 +160,6 @@ pub fn fmt_real(v: f64) -> String {
 pub struct VariableTable<M: Model> {
     pub variables: &'static [Variable<M>],
     position: Vec<Option<u16>>,
-    inputs: usize,
 }
 
 impl<M: Model> VariableTable<M> {
@@ -169,7 +168,6 @@ impl<M: Model> VariableTable<M> {
     /// model and stops here (the model's tests build every table).
     pub fn new(variables: &'static [Variable<M>]) -> Self {
         let mut position: Vec<Option<u16>> = Vec::new();
-        let mut inputs = 0;
         for (i, v) in variables.iter().enumerate() {
             let at = v.vr as usize;
             if position.len() <= at {
@@ -180,13 +178,12 @@ impl<M: Model> VariableTable<M> {
             position[at] = Some(u16::try_from(i).expect("fewer than 65536 variables"));
             if let Access::Input { slot, .. } = v.access {
                 assert!(slot < MAX_INPUTS, "{}: input slot {slot} beyond {MAX_INPUTS}", v.name);
-                inputs = inputs.max(slot + 1);
             }
             if let Some(state) = v.derivative_of {
                 assert!(variables.iter().any(|w| w.name == state), "{} is the derivative of unknown {state}", v.name);
             }
         }
-        VariableTable { variables, position, inputs }
+        VariableTable { variables, position }
     }
 
     pub fn find(&self, vr: u32) -> Option<&'static Variable<M>> {
@@ -205,11 +202,6 @@ impl<M: Model> VariableTable<M> {
 
     pub fn by_name(&self, name: &str) -> Option<&'static Variable<M>> {
         self.variables.iter().find(|v| v.name == name)
-    }
-
-    /// Number of input slots in use.
-    pub fn input_count(&self) -> usize {
-        self.inputs
     }
 
     /// The inputs' start values by slot.

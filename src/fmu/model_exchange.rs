@@ -25,14 +25,19 @@ pub const EVENT_INDICATORS: usize = PULSE_INDICATOR + 1;
 /// `|R_DF F_D|` (it crosses zero at the first maximum); while it falls, minus
 /// that rate (it crosses zero where the contact holds and the torque turns up
 /// again); 1 with no pulse open.
-fn pulse_indicator(sim: &Simulation) -> f64 {
+/// `dy` is the derivative at the current point, if the caller has it.
+fn pulse_indicator(sim: &Simulation, dy: Option<&[f64; N_STATES]>) -> f64 {
     let (t, y) = (sim.solver.t, &sim.solver.y);
     let sign = match sim.plant.metrics.pulse_phase(t) {
         PulsePhase::Closed => return 1.0,
         PulsePhase::Rising => 1.0,
         PulsePhase::Falling => -1.0,
     };
-    sign * sim.plant.pulse_torque_rate(y, &derivative(sim))
+    let rate = match dy {
+        Some(dy) => sim.plant.pulse_torque_rate(y, dy),
+        None => sim.plant.pulse_torque_rate(y, &derivative(sim)),
+    };
+    sign * rate
 }
 
 pub fn continuous_states(sim: &Simulation, x: &mut [f64]) {
@@ -75,10 +80,14 @@ fn switching(sim: &Simulation) -> ([f64; MAX_EVENTS], [f64; MAX_EVENTS], usize) 
 /// The smoothed contact model has no switching functions; their indicators
 /// stay at 1 and never cross. The impact pulse's is there in both models.
 pub fn event_indicators(sim: &mut Simulation, z: &mut [f64]) {
-    let (g, _, n) = switching(sim);
+    let mut g = [1.0; MAX_EVENTS];
+    let n = sim.plant.event_count();
+    if n > 0 {
+        sim.plant.events(sim.solver.t, &sim.solver.y, &mut g);
+    }
     z.fill(1.0);
     z[..n].copy_from_slice(&g[..n]);
-    z[PULSE_INDICATOR] = pulse_indicator(sim);
+    z[PULSE_INDICATOR] = pulse_indicator(sim, None);
 }
 
 /// The first switching function whose sign disagrees with the modes, among
@@ -107,7 +116,7 @@ pub fn nominals(params: &Params, x: &mut [f64]) {
 /// metrics see the event.
 pub fn update_discrete_states(sim: &mut Simulation) -> EventUpdate {
     let (t, y) = (sim.solver.t, sim.solver.y);
-    let pulse_turned = pulse_indicator(sim) < 0.0;
+    let pulse_turned = pulse_indicator(sim, None) < 0.0;
     let mut switched = [false; MAX_EVENTS];
     while let Some(index) = crossed(sim, &switched) {
         sim.plant.on_event(t, &y, index);
@@ -133,5 +142,5 @@ pub fn completed_integrator_step(sim: &mut Simulation) -> bool {
     let dy = derivative(sim);
     sim.plant.on_step_with_derivative(t, &y, &dy);
     sim.solver.stats.accepted_steps += 1;
-    crossed(sim, &[false; MAX_EVENTS]).is_some() || pulse_indicator(sim) < 0.0
+    crossed(sim, &[false; MAX_EVENTS]).is_some() || pulse_indicator(sim, Some(&dy)) < 0.0
 }

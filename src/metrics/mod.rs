@@ -48,6 +48,19 @@ pub enum ImpactNature {
 }
 
 impl ImpactNature {
+    pub const ALL: [ImpactNature; 5] =
+        [ImpactNature::None, ImpactNature::SingleOnce, ImpactNature::SingleMany, ImpactNature::DoubleOnce, ImpactNature::DoubleMany];
+
+    /// The nature of the FMU's `clunk.Q4` code; None for a code it never reports.
+    pub fn from_code(code: i64) -> Option<ImpactNature> {
+        Self::ALL.into_iter().find(|n| *n as i64 == code)
+    }
+
+    /// The label of `clunk.Q4`'s code, "?" for a code it never reports.
+    pub fn label_of_code(code: i64) -> &'static str {
+        Self::from_code(code).map_or("?", ImpactNature::label)
+    }
+
     pub fn label(self) -> &'static str {
         match self {
             ImpactNature::None => "0",

@@ -71,14 +71,6 @@ impl Friction {
     pub fn slip(direction: i8, from: f64) -> Friction {
         Friction::Slip { direction, from }
     }
-
-    /// The slip direction (0 when sticking).
-    pub fn direction(self) -> i8 {
-        match self {
-            Friction::Stick => 0,
-            Friction::Slip { direction, .. } => direction,
-        }
-    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,16 +119,6 @@ impl ClutchDamper {
     #[inline]
     pub fn elastic(&self, d: f64) -> f64 {
         self.elastic_in(d, self.stage_of(d))
-    }
-
-    /// Slope of the elastic curve in a stage.
-    pub fn stiffness_in(&self, stage: Stage) -> f64 {
-        match stage {
-            Stage::PositiveFirst => self.k11,
-            Stage::NegativeFirst => self.k12,
-            Stage::PositiveSecond => self.k21,
-            Stage::NegativeSecond => self.k22,
-        }
     }
 
     /// Smoothed elastic torque: the curve as a sum of ramps, each ramp smoothed.

@@ -170,11 +170,6 @@ impl<const N: usize> Integrator<N> {
         Integrator { method, t: t0, y: y0, k1: [0.0; N], k1_valid: false, h: 0.0, err_old: 1e-4, rtol, h_max: f64::INFINITY, stats: Stats::default() }
     }
 
-    /// Next proposed step size [s].
-    pub fn step_size(&self) -> f64 {
-        self.h
-    }
-
     /// The right-hand side changed at the current point (an input jumped, a mode
     /// was set from outside): recompute the first stage before the next step.
     pub fn invalidate_derivative(&mut self) {

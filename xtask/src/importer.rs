@@ -11,6 +11,9 @@ use std::path::{Path, PathBuf};
 use driveline_clunk::fmu::types::*;
 use libloading::Library;
 
+/// The most inputs whose derivatives one `set_input_rates` call sets.
+pub const MAX_RATE_INPUTS: usize = 16;
+
 type InstantiateFn = unsafe extern "C" fn(fmi2String, fmi2Type, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
 type ComponentFn = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
 type FreeFn = unsafe extern "C" fn(fmi2Component);
@@ -399,8 +402,13 @@ impl Instance<'_> {
         }
     }
     /// First-order input derivatives (the FMU ramps the input inside the step).
+    /// First derivatives of Real inputs; at most [`MAX_RATE_INPUTS`] at once
+    /// (no allocation: masters call this every communication step).
     pub fn set_input_rates(&mut self, vrs: &[u32], rates: &[f64]) -> Result<(), String> {
-        let orders = vec![1; vrs.len()];
+        if vrs.len() > MAX_RATE_INPUTS || rates.len() != vrs.len() {
+            return Err(format!("fmi2SetRealInputDerivatives: {} rates for {} inputs (at most {MAX_RATE_INPUTS})", rates.len(), vrs.len()));
+        }
+        let orders = [1; MAX_RATE_INPUTS];
         check(
             unsafe { (self.fmu.set_input_derivatives)(self.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), rates.as_ptr()) },
             "fmi2SetRealInputDerivatives",

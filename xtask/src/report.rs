@@ -19,7 +19,7 @@ use driveline_clunk::linear::calibration::{
     TABLE1_SHAPES_19DOF, mac,
 };
 use driveline_clunk::linear::dof19::{GearboxDetail, table1};
-use driveline_clunk::metrics::ClunkMetrics;
+use driveline_clunk::metrics::{ClunkMetrics, ImpactNature};
 use driveline_clunk::model::parameter_sets::FITTED;
 use driveline_clunk::model::params::{ParameterSet, Params};
 use driveline_clunk::scenarios::{DRIVE_TORQUE, Event, Shape, TorqueEvent};
@@ -42,7 +42,6 @@ const FIG_SPAN_MS: (f64, f64) = (-20.0, 300.0);
 /// Closings less than this apart belong to one rattle [s].
 const RATTLE_GAP: f64 = 2e-3;
 const GAMMA: f64 = 1800.0;
-const Q4_LABELS: [&str; 5] = ["0", "S(1)", "S(m)", "D(1)", "D(m)"];
 
 /// Paper Tables 3 and 4: Q1 [rpm], Q2 [rad/s²], Q3 [N·m], Q4 for shapes A, B, C.
 const TABLE3: [(f64, f64, f64, &str); 3] = [(65.0, 9750.0, 194.0, "D(m)"), (60.0, 9100.0, 176.0, "D(m)"), (48.0, 7240.0, 122.0, "S(1)")];
@@ -97,7 +96,7 @@ impl Run {
     fn new(fmu: &Fmu, event: TorqueEvent, reals: &[(&str, f64)], ints: &[(&str, i32)], impact_window: f64) -> Result<Run, String> {
         let trace = scenario::run(fmu, &event, DT, reals, ints)?;
         let q = [trace.last_real("clunk.Q1"), trace.last_real("clunk.Q2"), trace.last_real("clunk.Q3")];
-        let q4 = Q4_LABELS.get(trace.last_int("clunk.Q4") as usize).copied().unwrap_or("?");
+        let q4 = ImpactNature::label_of_code(i64::from(trace.last_int("clunk.Q4")));
         let mut impacts = replay_impacts(&trace, event.start, impact_window);
         let mut rattles: Vec<Rattle> = Vec::new();
         let mut last_t = f64::NEG_INFINITY;

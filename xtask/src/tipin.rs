@@ -47,7 +47,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
     println!("  torque.finalDrive before the event      {before:9.1} N.m");
     println!("  torque.finalDrive peak / minimum after   {peak:9.1} / {low:.1} N.m ({sign_changes} sign changes)");
     println!("  first final-drive impact                 {}", first_impact.map_or("none".into(), |t| format!("{:.3} s ({:.1} ms after the event start)", t, (t - LEAD_TIME) * 1e3)));
-    let q4 = ["0", "S(1)", "S(m)", "D(1)", "D(m)"].get(trace.last_int("clunk.Q4") as usize).copied().unwrap_or("?");
+    let q4 = driveline_clunk::metrics::ImpactNature::label_of_code(i64::from(trace.last_int("clunk.Q4")));
     println!("  clunk metrics: Q1 {:.1} rpm, Q2 {:.0} rad/s2, Q3 {:.1} N.m, Q4 {q4} ({} final-drive impacts)",
         trace.last_real("clunk.Q1"), trace.last_real("clunk.Q2"), trace.last_real("clunk.Q3"), trace.last_int("clunk.impacts"));
     println!("  impacts: inputSpline {}, gear3 {}, finalDrive {}, driveShaft {}",

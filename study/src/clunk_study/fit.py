@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from clunk_study.fitspec import METRICS, Q4_LABELS, Fit
-from clunk_study.runner import LocalRunner, RunPlan, Slot
+from clunk_study.plan import fmu_plan
+from clunk_study.runner import LocalRunner, RunPlan
 from clunk_study.scenario import PaperEvent, build_schedule
 
 # After the event, as the paper's events run everywhere in the project [s].
@@ -50,37 +51,24 @@ def round_significant(x: float, digits: int) -> float:
     return float(f"{x:.{digits - 1}e}")
 
 
-def _slot(v) -> Slot:
-    return Slot(v.name, v.value_reference, v.type)
-
-
 def plans(fit: Fit) -> list[RunPlan]:
     """One run plan per target event: the event, the constants, the outputs."""
     model = fit.model
     finals = [model.variables[n] for n in (*METRICS, "clunk.Q4", "clunk.impacts") if n in model.variables]
     finals += [model.variables[n] for n in fit.modes]
     stop = fit.event_start + AFTER_EVENT
-    out = []
-    for target in fit.targets:
-        schedule = build_schedule({"engineTorque": PaperEvent(target.event, fit.event_start)}, fit.step, stop)
-        out.append(
-            RunPlan(
-                fmu_bytes=model.path.read_bytes(),
-                fmu_sha256=model.sha256,
-                guid=model.guid,
-                model_identifier=model.model_identifier,
-                step=fit.step,
-                stop_time=stop,
-                schedule=schedule,
-                inputs=[_slot(model.variables[n]) for n in schedule.input_names],
-                constants=[(_slot(model.variables[n]), v) for n, v in fit.constants.items()],
-                settable={v.name: _slot(v) for v in model.variables.values() if v.settable},
-                finals=[_slot(v) for v in finals],
-                peaks=[],
-                peak_from=0.0,
-            )
+    fmu_bytes = model.path.read_bytes()
+    return [
+        fmu_plan(
+            model,
+            fmu_bytes,
+            build_schedule({"engineTorque": PaperEvent(target.event, fit.event_start)}, fit.step, stop),
+            stop,
+            fit.constants,
+            finals,
         )
-    return out
+        for target in fit.targets
+    ]
 
 
 @dataclass

@@ -106,7 +106,6 @@ class ModelDescription(NamedVariables):
         self.guid = md.guid
         self.model_name = md.modelName
         self.model_identifier = md.coSimulation.modelIdentifier
-        self.can_interpolate_inputs = bool(md.coSimulation.canInterpolateInputs)
         # Unit -> (display unit, factor, offset), where the model description gives one.
         self.display_units: dict[str, tuple[str, float, float]] = {}
         for u in md.unitDefinitions:

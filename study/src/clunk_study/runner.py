@@ -53,7 +53,6 @@ class RunPlan:
     """Everything a worker needs to run the cases of one study."""
 
     fmu_bytes: bytes
-    fmu_sha256: str
     guid: str
     model_identifier: str
     step: float
@@ -138,6 +137,13 @@ class CaseRunner:
             message = str(e) + ("; " + " | ".join(log) if log else "")
             self._recover()
         return CaseResult(index, outputs, status, message, time.perf_counter() - start)
+
+    def _peak_values(self, high: list[float], low: list[float]) -> list[float]:
+        """The peaks' columns from the extremes seen: max, min or absmax."""
+        return [
+            {"max": high[i], "min": low[i]}.get(kind, max(abs(high[i]), abs(low[i])))
+            for i, (_, kind, _) in enumerate(self.plan.peaks)
+        ]
 
     def _run(self, settings: dict[str, object]) -> list:
         raise NotImplementedError
@@ -260,9 +266,8 @@ class Runner(CaseRunner):
             high, low = self._stepped_with_peaks(component)
         else:
             self._stepped(component)
-        outputs = self._finals()
-        for i, (_, kind, _) in enumerate(p.peaks):
-            outputs.append({"max": high[i], "min": low[i]}.get(kind, max(abs(high[i]), abs(low[i]))))
+            high, low = [], []
+        outputs = self._finals() + self._peak_values(high, low)
         s.terminate()
         return outputs
 

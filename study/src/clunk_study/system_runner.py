@@ -52,7 +52,6 @@ class SystemPlan:
     """Everything a worker needs to run the cases of a system study."""
 
     ssp_bytes: bytes
-    fmu_sha256: str
     components: list[ComponentPlan]
     connections: list[tuple[Port, Port]]
     coupling: str
@@ -103,6 +102,10 @@ class SystemRunner(CaseRunner):
         self.messages: list[str] = []
         self.slaves: list[FMU2Slave] = []
         self._callbacks = [fmi_callbacks(self._log(c.name)) for c in plan.components]
+        units = range(len(plan.components))
+        self._into = [[c for c, (_, target) in enumerate(plan.connections) if target.component == u] for u in units]
+        self._out_of = [[c for c, (source, _) in enumerate(plan.connections) if source.component == u] for u in units]
+        self._peak_after = [t + plan.step >= plan.peak_from - 1e-12 for t in plan.schedule.times]
         self._instantiate()
 
     def _log(self, name: str):
@@ -124,6 +127,17 @@ class SystemRunner(CaseRunner):
             slave.instantiate(callbacks=self._callbacks[len(self.slaves)])
             self.slaves.append(slave)
         self._fresh = True
+        # The step loop's accessors, bound once per instance: (getter, setter, [vr]).
+        p = self.plan
+        self._sources = [self._accessor(source) for source, _ in p.connections]
+        self._targets = [self._accessor(target) for _, target in p.connections]
+        self._input_ports = [self._accessor(port) for port in p.inputs]
+        self._peak_ports = [self._accessor(port) for _, _, port in p.peaks]
+
+    def _accessor(self, port: Port):
+        slave = self.slaves[port.component]
+        kind = port.slot.type
+        return getattr(slave, _GET[kind]), getattr(slave, _SET[kind]), [port.slot.value_reference]
 
     def close(self) -> None:
         for s in self.slaves:
@@ -145,6 +159,11 @@ class SystemRunner(CaseRunner):
 
     def _set(self, port: Port, value) -> None:
         getattr(self.slaves[port.component], _SET[port.slot.type])([port.slot.value_reference], [value])
+
+    def _observe(self, high: list[float], low: list[float]) -> None:
+        for i, (get, _, vrs) in enumerate(self._peak_ports):
+            x = get(vrs)[0]
+            high[i], low[i] = max(high[i], x), min(low[i], x)
 
     def _set_parameters(self, pairs: list[tuple[Port, object]]) -> None:
         # Integers first: a selector such as parameterSet writes Real
@@ -171,37 +190,34 @@ class SystemRunner(CaseRunner):
                 self._set(target, self._get(source))
         for s in self.slaves:
             s.exitInitializationMode()
-        published = [self._get(source) for source, _ in p.connections]
-
+        published = [get(vrs)[0] for get, _, vrs in self._sources]
         count = len(p.peaks)
         high, low = [-math.inf] * count, [math.inf] * count
-        into = [[c for c, (_, target) in enumerate(p.connections) if target.component == u] for u in range(len(self.slaves))]
-        out_of = [[c for c, (source, _) in enumerate(p.connections) if source.component == u] for u in range(len(self.slaves))]
+        if count and p.peak_from <= 0.0:
+            self._observe(high, low)
         gauss_seidel = p.coupling == "gauss-seidel"
         for k, t in enumerate(p.schedule.times):
             change = p.schedule.sets[k]
             if change is not None:
-                for port, value in zip(p.inputs, change[0], strict=True):
-                    self._set(port, value)
+                for (_, set_, vrs), value in zip(self._input_ports, change[0], strict=True):
+                    set_(vrs, [value])
             for u, slave in enumerate(self.slaves):
-                for c in into[u]:
-                    self._set(p.connections[c][1], published[c])
+                for c in self._into[u]:
+                    _, set_, vrs = self._targets[c]
+                    set_(vrs, [published[c]])
                 try:
                     slave.doStep(currentCommunicationPoint=t, communicationStepSize=p.step)
                 except FMICallException as e:
                     raise FmiStatusError(f"{p.components[u].name}: fmi2DoStep", e.status, t) from None
                 if gauss_seidel:
-                    for c in out_of[u]:
-                        published[c] = self._get(p.connections[c][0])
+                    for c in self._out_of[u]:
+                        get, _, vrs = self._sources[c]
+                        published[c] = get(vrs)[0]
             if not gauss_seidel:
-                published = [self._get(source) for source, _ in p.connections]
-            if count and t + p.step >= p.peak_from - 1e-12:
-                for i, (_, _, port) in enumerate(p.peaks):
-                    x = self._get(port)
-                    high[i], low[i] = max(high[i], x), min(low[i], x)
-        outputs = [self._get(port) for _, port in p.finals]
-        for i, (_, kind, _) in enumerate(p.peaks):
-            outputs.append({"max": high[i], "min": low[i]}.get(kind, max(abs(high[i]), abs(low[i]))))
+                published = [get(vrs)[0] for get, _, vrs in self._sources]
+            if count and self._peak_after[k]:
+                self._observe(high, low)
+        outputs = [self._get(port) for _, port in p.finals] + self._peak_values(high, low)
         for s in self.slaves:
             s.terminate()
         return outputs

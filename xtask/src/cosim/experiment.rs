@@ -137,11 +137,10 @@ pub struct Outcome {
     pub settling_time: Option<f64>,
 }
 
-pub const Q4_LABELS: [&str; 5] = ["0", "S(1)", "S(m)", "D(1)", "D(m)"];
 
 impl Outcome {
     pub fn q4_label(&self) -> &'static str {
-        Q4_LABELS.get(self.q4 as usize).copied().unwrap_or("?")
+        driveline_clunk::metrics::ImpactNature::label_of_code(i64::from(self.q4))
     }
 
     /// The impact whose pulse set Q3: when (the first communication point
