@@ -103,8 +103,9 @@ macro_rules! calculated {
     };
 }
 
-/// The continuous states, in the order of the state vector: the six element
-/// deflections, then the seven body speeds.
+/// The continuous states of Model Exchange, in relative coordinates
+/// (src/fmu/model_exchange.rs): the six element deflections, their six rates,
+/// then the wheel speed.
 pub const STATES: &[&str] = &STATE_NAMES;
 const STATE_NAMES: [&str; 13] = [
     "clutch.deflection",
@@ -113,12 +114,12 @@ const STATE_NAMES: [&str; 13] = [
     "outputShaft.deflection",
     "lash.finalDrive.displacement",
     "lash.driveShaft.displacement",
-    "speed.engine",
-    "speed.clutchHub",
-    "speed.inputShaft",
-    "speed.outputShaftA",
-    "speed.outputShaftB",
-    "speed.differential",
+    "der(clutch.deflection)",
+    "der(lash.inputSpline.displacement)",
+    "der(lash.gear3.displacement)",
+    "der(outputShaft.deflection)",
+    "der(lash.finalDrive.displacement)",
+    "der(lash.driveShaft.displacement)",
     "speed.wheels",
 ];
 /// Their derivatives, in the same order.
@@ -129,12 +130,12 @@ pub const DERIVATIVES: &[&str] = &[
     "der(outputShaft.deflection)",
     "der(lash.finalDrive.displacement)",
     "der(lash.driveShaft.displacement)",
-    "der(speed.engine)",
-    "der(speed.clutchHub)",
-    "der(speed.inputShaft)",
-    "der(speed.outputShaftA)",
-    "der(speed.outputShaftB)",
-    "der(speed.differential)",
+    "der(clutch.deflection,2)",
+    "der(lash.inputSpline.displacement,2)",
+    "der(lash.gear3.displacement,2)",
+    "der(outputShaft.deflection,2)",
+    "der(lash.finalDrive.displacement,2)",
+    "der(lash.driveShaft.displacement,2)",
     "der(speed.wheels)",
 ];
 
@@ -192,6 +193,12 @@ const RIGID_START: Dependencies = Dependencies::On(&[
 /// Loads from the start's speeds (drags) or the road alone.
 const PARAMETERS_ONLY: Dependencies = Dependencies::OnParametersAnd(&[]);
 const ROAD: Dependencies = Dependencies::OnParametersAnd(&["roadDragTorque"]);
+
+/// `v` as a local variable: not one of the outputs.
+const fn local(mut v: V) -> V {
+    v.causality = Causality::Local;
+    v
+}
 
 /// `v` as the derivative of the continuous state `state`.
 const fn derivative(mut v: V, state: &'static str) -> V {
@@ -455,27 +462,24 @@ pub static VARIABLES: &[V] = &[
         ),
         RIGID_START,
     ),
-    derivative(
+    local(
         depends_on(
             real_out!(86, "der(speed.engine)", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o
                 .loads
                 .accel[0]),
             STATES_AND_ENGINE_TORQUE,
         ),
-        "speed.engine",
     ),
-    derivative(
+    local(
         depends_on(
             real_out!(87, "der(speed.clutchHub)", "rad/s2", "Clutch hub angular acceleration", |o, p| o.loads.accel[1]),
             STATES_AND_ENGINE_TORQUE,
         ),
-        "speed.clutchHub",
     ),
-    derivative(
+    local(
         real_out!(88, "der(speed.inputShaft)", "rad/s2", "Input shaft angular acceleration", |o, p| o.loads.accel[2]),
-        "speed.inputShaft",
     ),
-    derivative(
+    local(
         real_out!(
             89,
             "der(speed.outputShaftA)",
@@ -483,9 +487,8 @@ pub static VARIABLES: &[V] = &[
             "Output shaft (3rd-gear part) angular acceleration",
             |o, p| o.loads.accel[3]
         ),
-        "speed.outputShaftA",
     ),
-    derivative(
+    local(
         real_out!(
             90,
             "der(speed.outputShaftB)",
@@ -493,12 +496,10 @@ pub static VARIABLES: &[V] = &[
             "Output shaft (pinion part) angular acceleration",
             |o, p| o.loads.accel[4]
         ),
-        "speed.outputShaftB",
     ),
-    derivative(
+    local(
         real_out!(91, "der(speed.differential)", "rad/s2", "Differential angular acceleration", |o, p| o.loads.accel
             [5]),
-        "speed.differential",
     ),
     derivative(
         depends_on(
@@ -507,6 +508,50 @@ pub static VARIABLES: &[V] = &[
             STATES_AND_ROAD_DRAG,
         ),
         "speed.wheels",
+    ),
+    // Second derivatives of the deflections: the derivatives of the rate states
+    // (the engine torque reaches the engine and hub, the road drag the wheels).
+    derivative(
+        depends_on(
+            real_out!(93, "der(clutch.deflection,2)", "rad/s2", "Rate of the clutch damper deflection's rate", |o, p| o.rate_derivatives[0]),
+            STATES_AND_ENGINE_TORQUE,
+        ),
+        "der(clutch.deflection)",
+    ),
+    derivative(
+        depends_on(
+            real_out!(94, "der(lash.inputSpline.displacement,2)", "rad/s2", "Rate of the hub-spline displacement's rate", |o, p| o.rate_derivatives[1]),
+            STATES_AND_ENGINE_TORQUE,
+        ),
+        "der(lash.inputSpline.displacement)",
+    ),
+    derivative(
+        depends_on(
+            real_out!(95, "der(lash.gear3.displacement,2)", "m/s2", "Rate of the 3rd-gear mesh displacement's rate", |o, p| o.rate_derivatives[2]),
+            STATES,
+        ),
+        "der(lash.gear3.displacement)",
+    ),
+    derivative(
+        depends_on(
+            real_out!(96, "der(outputShaft.deflection,2)", "rad/s2", "Rate of the output shaft twist's rate", |o, p| o.rate_derivatives[3]),
+            STATES,
+        ),
+        "der(outputShaft.deflection)",
+    ),
+    derivative(
+        depends_on(
+            real_out!(97, "der(lash.finalDrive.displacement,2)", "m/s2", "Rate of the final-drive mesh displacement's rate", |o, p| o.rate_derivatives[4]),
+            STATES,
+        ),
+        "der(lash.finalDrive.displacement)",
+    ),
+    derivative(
+        depends_on(
+            real_out!(98, "der(lash.driveShaft.displacement,2)", "rad/s2", "Rate of the drive-shaft displacement's rate", |o, p| o.rate_derivatives[5]),
+            STATES_AND_ROAD_DRAG,
+        ),
+        "der(lash.driveShaft.displacement)",
     ),
     // --- outputs: clunk metrics (definitions in crate::metrics) ---------------------
     depends_on(

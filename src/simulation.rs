@@ -6,7 +6,7 @@ use crate::metrics::ClunkMetrics;
 use crate::model::driveline::FINAL_DRIVE;
 use crate::model::driveline::{Friction, N_STATES, SPEED};
 use crate::model::lash::Contact;
-use crate::model::layout::{CLUTCH, DIFFERENTIAL, N_BODIES, N_LASHES, OUTPUT_SHAFT};
+use crate::model::layout::{CLUTCH, DIFFERENTIAL, N_BODIES, N_ELEMENTS, N_LASHES, OUTPUT_SHAFT};
 use crate::model::params::DampingModel;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
 use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, Method, SolverError, Stats};
@@ -210,6 +210,8 @@ pub struct Observation {
     /// Body speeds EF, C, IS, OSa, OSb, DF, WV [rad/s].
     pub speed: [f64; N_BODIES],
     pub loads: Loads,
+    /// Rates of the deflection rates `loads.rates` [rad/s², or m/s² at a mesh].
+    pub rate_derivatives: [f64; N_ELEMENTS],
     /// Relative displacement across each lash (IS, G, D, DS) and its contact.
     pub lash_displacement: [f64; N_LASHES],
     pub contact: [Contact; N_LASHES],
@@ -329,6 +331,7 @@ impl Simulation {
         Observation {
             time: t,
             speed: std::array::from_fn(|i| y[SPEED + i]),
+            rate_derivatives: d.deflection_rates(&loads.accel),
             loads,
             lash_displacement: std::array::from_fn(|l| d.lash_displacement(y, l)),
             contact: d.contacts(y, &self.plant.modes),

@@ -42,8 +42,9 @@ and drive-shaft spline lashes, the 3rd-gear and final-drive backlashes, transaxl
 5 % modal damping. Co-Simulation with an internal adaptive integrator (RK4(3) by default, Dormand&ndash;Prince 5(4)
 with <code>solver.method</code> = 1, exact stepping of each contact configuration's linear dynamics with
 <code>solver.method</code> = 2) that locates every contact and stage switch. Inputs may be ramped inside a step with <code>fmi2SetRealInputDerivatives</code> (order 1).</p>
-<p>Model Exchange: 13 continuous states (the six element deflections, the seven body speeds) with nominal values
-sized to each; 14 event indicators: the exact contact model's 13 switching functions (each lash flank, each clutch
+<p>Model Exchange: 13 continuous states in relative coordinates (the six element deflections, their six rates
+<code>der(&lt;deflection&gt;)</code> and the wheel speed), so a host's relative tolerance controls the relative motion
+impacts are made of, with nominal values sized to each; 14 event indicators: the exact contact model's 13 switching functions (each lash flank, each clutch
 stage boundary, clutch stick/slip), and the final drive's impact pulse (its first maximum, and its turn where the
 contact holds). The contact modes and stick/slip are discrete states updated in event mode; impacts and the clunk
 metrics are updated at events and completed integrator steps, and the pulse's indicator makes Q1 and Q3 independent

@@ -1,5 +1,5 @@
-//! DrivelineClunk under Model Exchange: the host integrates the 13 continuous
-//! states; the FMU gives derivatives in the current discrete modes and the
+//! DrivelineClunk under Model Exchange: the host integrates 13 continuous
+//! states in relative coordinates ([`RATE`]); the FMU gives derivatives in the current discrete modes and the
 //! exact contact model's switching functions as event indicators, and updates
 //! the modes (lash contacts, clutch stage, stick/slip) in event mode. Between
 //! events the modes are frozen, as they are between the located events of the
@@ -17,7 +17,8 @@
 use clunk_fmi2::EventUpdate;
 
 use crate::metrics::PulsePhase;
-use crate::model::driveline::N_STATES;
+use crate::model::driveline::{N_STATES, SPEED};
+use crate::model::layout::{N_ELEMENTS, WHEELS};
 use crate::model::{Driveline, Params};
 use crate::simulation::Simulation;
 use crate::solver::{HybridSystem, MAX_EVENTS};
@@ -48,12 +49,29 @@ fn pulse_indicator(sim: &Simulation, dy: Option<&[f64; N_STATES]>) -> f64 {
     sign * rate
 }
 
+/// The states a host integrates are the driveline's in relative coordinates:
+/// the six element deflections, their six rates from `RATE` on, and the wheel
+/// speed last. A host controls each state's error relatively; on the body
+/// speeds themselves (50–300 rad/s) a relative tolerance of 1e-4 allows errors
+/// of the size of the relative motion an impact is made of (fmusim's default:
+/// Q1–Q3 3–10 % off). The deflection rates are that motion, so the same
+/// tolerance controls it to its own size.
+pub const RATE: usize = N_ELEMENTS;
+pub const WHEEL_SPEED: usize = 2 * N_ELEMENTS;
+const _: () = assert!(WHEEL_SPEED + 1 == N_STATES && SPEED == RATE);
+
 pub fn continuous_states(sim: &Simulation, x: &mut [f64]) {
-    x.copy_from_slice(sim.state());
+    let y = sim.state();
+    x[..RATE].copy_from_slice(&y[..SPEED]);
+    x[RATE..WHEEL_SPEED].copy_from_slice(&sim.plant.driveline.deflection_rates(&y[SPEED..]));
+    x[WHEEL_SPEED] = y[SPEED + WHEELS];
 }
 
 pub fn set_continuous_states(sim: &mut Simulation, x: &[f64]) {
-    sim.solver.y.copy_from_slice(x);
+    let speeds = sim.plant.driveline.speeds_from_rates(&x[RATE..WHEEL_SPEED], x[WHEEL_SPEED]);
+    let y = &mut sim.solver.y;
+    y[..SPEED].copy_from_slice(&x[..RATE]);
+    y[SPEED..].copy_from_slice(&speeds);
     sim.solver.invalidate_derivative();
 }
 
@@ -69,7 +87,10 @@ fn derivative(sim: &Simulation) -> [f64; N_STATES] {
 }
 
 pub fn derivatives(sim: &mut Simulation, dx: &mut [f64]) {
-    dx.copy_from_slice(&derivative(sim));
+    let dy = derivative(sim);
+    dx[..RATE].copy_from_slice(&dy[..SPEED]);
+    dx[RATE..WHEEL_SPEED].copy_from_slice(&sim.plant.driveline.deflection_rates(&dy[SPEED..]));
+    dx[WHEEL_SPEED] = dy[SPEED + WHEELS];
     sim.solver.stats.rhs_evaluations += 1;
 }
 
@@ -107,16 +128,19 @@ fn crossed(sim: &Simulation, switched: &[bool; MAX_EVENTS]) -> Option<usize> {
     (0..n).find(|&i| !switched[i] && !on_expected_side(z[i], s[i]))
 }
 
-/// Nominal sizes, the scales the built-in integrator controls its error on:
-/// each deflection's own (its lash plus what 100 N·m deflects it), and 1 rad/s
-/// for the speeds. A host's absolute tolerance (fmpy and most hosts take the
-/// relative tolerance times the nominal) then fits both, and a speed of
-/// hundreds of rad/s does not loosen the control of the bodies' relative motion.
+/// Nominal sizes: each deflection's own scale (its lash plus what 100 N·m
+/// deflects it), each rate's at 1 rad/s of the element's driving body, and
+/// 1 rad/s for the wheel speed. A host's absolute tolerance (fmpy, fmusim and
+/// most hosts take the relative tolerance times the nominal) then fits each.
 pub fn nominals(params: &Params, x: &mut [f64]) {
-    let driveline = crate::model::Driveline::new(params);
-    for (i, v) in x.iter_mut().enumerate() {
+    let driveline = Driveline::new(params);
+    for (i, v) in x[..RATE].iter_mut().enumerate() {
         *v = driveline.error_scale(i);
     }
+    for (e, v) in x[RATE..WHEEL_SPEED].iter_mut().enumerate() {
+        *v = driveline.rate_scale(e);
+    }
+    x[WHEEL_SPEED] = driveline.error_scale(SPEED + WHEELS);
 }
 
 /// Event mode: every switching function that crossed switches its mode, each
@@ -179,6 +203,46 @@ mod tests {
         assert!(!on_expected_side(-f64::MIN_POSITIVE, 1.0) && on_expected_side(-f64::MIN_POSITIVE, -1.0));
     }
 
+    /// Puts the driveline at state `y` in its own coordinates (body speeds).
+    fn place(sim: &mut Simulation, y: &[f64; N_STATES]) {
+        sim.solver.y = *y;
+        sim.solver.invalidate_derivative();
+    }
+
+    /// The host's states are the deflections, their rates and the wheel
+    /// speed; set back, they give the driveline's state; their derivatives
+    /// are the rates and the rates' rates.
+    #[test]
+    fn the_host_integrates_relative_coordinates() {
+        let p = Params::default();
+        let mut sim = Simulation::new(&p, 0.0, Inputs::constant(80.0, 0.0));
+        let mut y = sim.solver.y;
+        for (i, v) in y.iter_mut().enumerate() {
+            *v += 1e-4 * (i as f64 - 6.0); // off the rigid start, so every rate is non-zero
+        }
+        place(&mut sim, &y);
+        let d = sim.plant.driveline.clone();
+        let mut x = [0.0; N_STATES];
+        continuous_states(&sim, &mut x);
+        assert_eq!(x[..RATE], y[..SPEED]);
+        assert_eq!(x[RATE..WHEEL_SPEED], d.deflection_rates(&y[SPEED..]));
+        assert_eq!(x[WHEEL_SPEED], y[SPEED + WHEELS]);
+        let (mut dx, dy) = ([0.0; N_STATES], derivative(&sim));
+        derivatives(&mut sim, &mut dx);
+        assert_eq!(dx[..RATE], x[RATE..WHEEL_SPEED], "a deflection's derivative is its rate, a state");
+        assert_eq!(dx[RATE..WHEEL_SPEED], d.deflection_rates(&dy[SPEED..]));
+        set_continuous_states(&mut sim, &x);
+        for (i, (back, want)) in sim.solver.y.iter().zip(&y).enumerate() {
+            // The speeds come back through the chain's ratios: a few roundings.
+            assert!((back - want).abs() <= 1e-12 * want.abs().max(1.0), "state {i}: {back} against {want}");
+        }
+        let mut n = [0.0; N_STATES];
+        nominals(&p, &mut n);
+        assert!(n.iter().all(|v| v.is_finite() && *v > 0.0));
+        assert_eq!(n[RATE + CLUTCH], 1.0, "a coaxial element's rate at 1 rad/s");
+        assert_eq!(n[RATE + LASH_ELEMENTS[FINAL_DRIVE]], p.final_drive_radius_pinion, "a mesh's, in m/s");
+    }
+
     fn indicators(sim: &mut Simulation) -> [f64; EVENT_INDICATORS] {
         let mut z = [0.0; EVENT_INDICATORS];
         event_indicators(sim, &mut z);
@@ -196,7 +260,7 @@ mod tests {
         sim.plant.modes.stage = Stage::PositiveFirst;
         let mut y = sim.solver.y;
         y[CLUTCH] = -offset;
-        set_continuous_states(&mut sim, &y);
+        place(&mut sim, &y);
         assert_eq!(indicators(&mut sim)[boundary], 0.0);
         assert!(completed_integrator_step(&mut sim), "the step check sees the event at zero");
         let update = update_discrete_states(&mut sim);
@@ -229,11 +293,11 @@ mod tests {
                 break;
             }
             y[e] = mid;
-            set_continuous_states(&mut sim, &y);
+            place(&mut sim, &y);
             if indicators(&mut sim)[upper] > 0.0 { inside = mid } else { beyond = mid }
         }
         y[e] = beyond;
-        set_continuous_states(&mut sim, &y);
+        place(&mut sim, &y);
         assert!(indicators(&mut sim)[upper] <= 0.0);
         assert!(update_discrete_states(&mut sim).values_of_continuous_states_changed);
         assert_eq!(sim.plant.modes.lash[FINAL_DRIVE], Contact::Free);
@@ -241,7 +305,7 @@ mod tests {
         assert!(z < -1.99 * offset, "the re-closing indicator starts at {z}, not below -2 offsets");
         // Moved back beyond the flank and its offset, the contact closes again.
         y[e] = p.final_drive_backlash + 3.0 * offset;
-        set_continuous_states(&mut sim, &y);
+        place(&mut sim, &y);
         assert!(indicators(&mut sim)[upper] > 0.0);
         update_discrete_states(&mut sim);
         assert_eq!(sim.plant.modes.lash[FINAL_DRIVE], Contact::Drive);

@@ -260,6 +260,35 @@ impl Driveline {
         }
     }
 
+    /// Rates of the six deflections from the body speeds; from the body
+    /// accelerations, the rates' own rates.
+    pub fn deflection_rates(&self, w: &[f64]) -> [f64; N_ELEMENTS] {
+        std::array::from_fn(|e| self.deflection_rate(e, w))
+    }
+
+    /// The body speeds that give these deflection rates at this wheel speed:
+    /// the chain walked back from the wheels (the inverse of `deflection_rates`).
+    pub fn speeds_from_rates(&self, rates: &[f64], wheels: f64) -> [f64; N_BODIES] {
+        let mut w = [0.0; N_BODIES];
+        w[WHEELS] = wheels;
+        for e in (0..N_ELEMENTS).rev() {
+            let (joint, arms) = (ELEMENTS[e], self.arms[e]);
+            w[joint.driving] = if joint.mesh {
+                (rates[e] + arms.driven * w[joint.driven]) / arms.driving
+            } else {
+                rates[e] + w[joint.driven]
+            };
+        }
+        w
+    }
+
+    /// The rate of element `e`'s deflection when its driving body turns at
+    /// 1 rad/s against a still driven body (rad/s, or m/s at a mesh): the scale
+    /// of the relative motion its impacts are made of.
+    pub fn rate_scale(&self, e: usize) -> f64 {
+        self.arms[e].driving
+    }
+
     /// Element `e`'s load as torques on its driving and driven bodies.
     #[inline(always)]
     fn body_torques(&self, e: usize, load: f64) -> (f64, f64) {

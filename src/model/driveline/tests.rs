@@ -238,3 +238,22 @@ fn a_retune_of_the_road_solves_no_eigenproblem() {
     let _ = d.retuned(&stiffer);
     assert_eq!(linear::eigen_solves_on_this_thread(), before + 1, "a new damping ratio needs the modes");
 }
+
+/// The relative coordinates a Model Exchange host integrates: the deflection
+/// rates and the wheel speed give back the body speeds, and a rigid rotation
+/// has no deflection rate.
+#[test]
+fn speeds_come_back_from_the_deflection_rates() {
+    let d = Driveline::new(&Params::default());
+    for y in states(&d, 40) {
+        let w = &y[SPEED..];
+        let back = d.speeds_from_rates(&d.deflection_rates(w), w[WHEELS]);
+        for (b, (got, want)) in back.iter().zip(w).enumerate() {
+            // Each step back up the chain adds one rounding of a product of
+            // ~300 rad/s: a few ulps of it.
+            assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "body {b}: {got} against {want}");
+        }
+    }
+    let rigid = d.params.rigid_speed_ratios().map(|n| 200.0 * n);
+    assert!(d.deflection_rates(&rigid).iter().all(|r| r.abs() < 1e-12), "a rigid rotation deflects nothing");
+}
