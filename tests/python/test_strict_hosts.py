@@ -27,17 +27,14 @@ CASES = [(host, tol, dt) for host in HOSTS for tol in (1e-4, 1e-6, 1e-8) for dt 
 
 
 def bound(tolerance):
-    """How far Q1-Q3 may be from Co-Simulation's at a host's tolerance.
-
-    5 % (the project's bound on Model Exchange hosts) from rtol 1e-6 down: both
-    hosts converge to within 1.7 % of it by 1e-5 (tip-in and tip-out B, 1 ms
-    output). At rtol 1e-4 the host's own error is larger: CVODE controls the
-    body speeds (50-260 rad/s) relatively, to 5e-3-3e-2 rad/s, of the order of
-    the relative speeds an impact is made of; measured 3-10 % (18-21 % at
-    3e-4, 3-4 % at 3e-5, the same in both hosts). 12 % there, which the
-    earlier event semantics failed by far (fmusim's way: +35 % Q1 in tip-in).
-    """
-    return 0.12 if tolerance >= 1e-4 else 0.05
+    """How far Q1-Q3 may be from Co-Simulation's at a host's tolerance: 5 %,
+    the project's bound on Model Exchange hosts, at every tolerance. The
+    states the host integrates are the deflections, their rates and the wheel
+    speed, so its relative tolerance controls the relative motion an impact is
+    made of; measured within 2 % from rtol 1e-4 down (absolute body speeds as
+    states left 3-10 % at 1e-4, 18-21 % at 3e-4)."""
+    del tolerance
+    return 0.05
 
 
 def signals(scenario):
