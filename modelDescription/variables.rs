@@ -200,6 +200,11 @@ const fn local(mut v: V) -> V {
     v
 }
 
+/// `v` as the derivative of the rate state `state`, moving with `on`.
+const fn rate_derivative(v: V, state: &'static str, on: &'static [&'static str]) -> V {
+    derivative(depends_on(v, on), state)
+}
+
 /// `v` as the derivative of the continuous state `state`.
 const fn derivative(mut v: V, state: &'static str) -> V {
     v.causality = Causality::Local;
@@ -398,21 +403,27 @@ pub static VARIABLES: &[V] = &[
     // --- derivatives of the continuous states (Model Exchange) ----------------------
     at_start(
         derivative(
-            real_out!(80, "der(clutch.deflection)", "rad/s", "Rate of the clutch damper deflection", |o, p| o
-                .loads
-                .rates[0]),
+            depends_on(
+                real_out!(80, "der(clutch.deflection)", "rad/s", "Rate of the clutch damper deflection", |o, p| o
+                    .loads
+                    .rates[0]),
+                &["der(clutch.deflection)"],
+            ),
             "clutch.deflection",
         ),
         RIGID_START,
     ),
     at_start(
         derivative(
-            real_out!(
-                81,
-                "der(lash.inputSpline.displacement)",
-                "rad/s",
-                "Rate of the hub-spline displacement",
-                |o, p| o.loads.rates[1]
+            depends_on(
+                real_out!(
+                    81,
+                    "der(lash.inputSpline.displacement)",
+                    "rad/s",
+                    "Rate of the hub-spline displacement",
+                    |o, p| o.loads.rates[1]
+                ),
+                &["der(lash.inputSpline.displacement)"],
             ),
             "lash.inputSpline.displacement",
         ),
@@ -420,30 +431,43 @@ pub static VARIABLES: &[V] = &[
     ),
     at_start(
         derivative(
-            real_out!(82, "der(lash.gear3.displacement)", "m/s", "Rate of the 3rd-gear mesh displacement", |o, p| o
-                .loads
-                .rates[2]),
+            depends_on(
+                real_out!(
+                    82,
+                    "der(lash.gear3.displacement)",
+                    "m/s",
+                    "Rate of the 3rd-gear mesh displacement",
+                    |o, p| o.loads.rates[2]
+                ),
+                &["der(lash.gear3.displacement)"],
+            ),
             "lash.gear3.displacement",
         ),
         RIGID_START,
     ),
     at_start(
         derivative(
-            real_out!(83, "der(outputShaft.deflection)", "rad/s", "Rate of the output shaft twist", |o, p| o
-                .loads
-                .rates[3]),
+            depends_on(
+                real_out!(83, "der(outputShaft.deflection)", "rad/s", "Rate of the output shaft twist", |o, p| o
+                    .loads
+                    .rates[3]),
+                &["der(outputShaft.deflection)"],
+            ),
             "outputShaft.deflection",
         ),
         RIGID_START,
     ),
     at_start(
         derivative(
-            real_out!(
-                84,
-                "der(lash.finalDrive.displacement)",
-                "m/s",
-                "Rate of the final-drive mesh displacement",
-                |o, p| o.loads.rates[4]
+            depends_on(
+                real_out!(
+                    84,
+                    "der(lash.finalDrive.displacement)",
+                    "m/s",
+                    "Rate of the final-drive mesh displacement",
+                    |o, p| o.loads.rates[4]
+                ),
+                &["der(lash.finalDrive.displacement)"],
             ),
             "lash.finalDrive.displacement",
         ),
@@ -451,56 +475,46 @@ pub static VARIABLES: &[V] = &[
     ),
     at_start(
         derivative(
-            real_out!(
-                85,
-                "der(lash.driveShaft.displacement)",
-                "rad/s",
-                "Rate of the drive-shaft displacement",
-                |o, p| o.loads.rates[5]
+            depends_on(
+                real_out!(
+                    85,
+                    "der(lash.driveShaft.displacement)",
+                    "rad/s",
+                    "Rate of the drive-shaft displacement",
+                    |o, p| o.loads.rates[5]
+                ),
+                &["der(lash.driveShaft.displacement)"],
             ),
             "lash.driveShaft.displacement",
         ),
         RIGID_START,
     ),
-    local(
-        depends_on(
-            real_out!(86, "der(speed.engine)", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o
-                .loads
-                .accel[0]),
-            STATES_AND_ENGINE_TORQUE,
-        ),
-    ),
-    local(
-        depends_on(
-            real_out!(87, "der(speed.clutchHub)", "rad/s2", "Clutch hub angular acceleration", |o, p| o.loads.accel[1]),
-            STATES_AND_ENGINE_TORQUE,
-        ),
-    ),
-    local(
-        real_out!(88, "der(speed.inputShaft)", "rad/s2", "Input shaft angular acceleration", |o, p| o.loads.accel[2]),
-    ),
-    local(
-        real_out!(
-            89,
-            "der(speed.outputShaftA)",
-            "rad/s2",
-            "Output shaft (3rd-gear part) angular acceleration",
-            |o, p| o.loads.accel[3]
-        ),
-    ),
-    local(
-        real_out!(
-            90,
-            "der(speed.outputShaftB)",
-            "rad/s2",
-            "Output shaft (pinion part) angular acceleration",
-            |o, p| o.loads.accel[4]
-        ),
-    ),
-    local(
-        real_out!(91, "der(speed.differential)", "rad/s2", "Differential angular acceleration", |o, p| o.loads.accel
-            [5]),
-    ),
+    local(depends_on(
+        real_out!(86, "der(speed.engine)", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[0]),
+        STATES_AND_ENGINE_TORQUE,
+    )),
+    local(depends_on(
+        real_out!(87, "der(speed.clutchHub)", "rad/s2", "Clutch hub angular acceleration", |o, p| o.loads.accel[1]),
+        STATES_AND_ENGINE_TORQUE,
+    )),
+    local(real_out!(88, "der(speed.inputShaft)", "rad/s2", "Input shaft angular acceleration", |o, p| o.loads.accel[2])),
+    local(real_out!(
+        89,
+        "der(speed.outputShaftA)",
+        "rad/s2",
+        "Output shaft (3rd-gear part) angular acceleration",
+        |o, p| o.loads.accel[3]
+    )),
+    local(real_out!(
+        90,
+        "der(speed.outputShaftB)",
+        "rad/s2",
+        "Output shaft (pinion part) angular acceleration",
+        |o, p| o.loads.accel[4]
+    )),
+    local(real_out!(91, "der(speed.differential)", "rad/s2", "Differential angular acceleration", |o, p| o
+        .loads
+        .accel[5])),
     derivative(
         depends_on(
             real_out!(92, "der(speed.wheels)", "rad/s2", "Wheels + vehicle angular acceleration", |o, p| o.loads.accel
@@ -511,47 +525,61 @@ pub static VARIABLES: &[V] = &[
     ),
     // Second derivatives of the deflections: the derivatives of the rate states
     // (the engine torque reaches the engine and hub, the road drag the wheels).
-    derivative(
-        depends_on(
-            real_out!(93, "der(clutch.deflection,2)", "rad/s2", "Rate of the clutch damper deflection's rate", |o, p| o.rate_derivatives[0]),
-            STATES_AND_ENGINE_TORQUE,
-        ),
+    rate_derivative(
+        real_out!(93, "der(clutch.deflection,2)", "rad/s2", "Rate of the clutch damper deflection's rate", |o, p| o
+            .rate_derivatives[0]),
         "der(clutch.deflection)",
+        STATES_AND_ENGINE_TORQUE,
     ),
-    derivative(
-        depends_on(
-            real_out!(94, "der(lash.inputSpline.displacement,2)", "rad/s2", "Rate of the hub-spline displacement's rate", |o, p| o.rate_derivatives[1]),
-            STATES_AND_ENGINE_TORQUE,
+    rate_derivative(
+        real_out!(
+            94,
+            "der(lash.inputSpline.displacement,2)",
+            "rad/s2",
+            "Rate of the hub-spline displacement's rate",
+            |o, p| o.rate_derivatives[1]
         ),
         "der(lash.inputSpline.displacement)",
+        STATES_AND_ENGINE_TORQUE,
     ),
-    derivative(
-        depends_on(
-            real_out!(95, "der(lash.gear3.displacement,2)", "m/s2", "Rate of the 3rd-gear mesh displacement's rate", |o, p| o.rate_derivatives[2]),
-            STATES,
+    rate_derivative(
+        real_out!(
+            95,
+            "der(lash.gear3.displacement,2)",
+            "m/s2",
+            "Rate of the 3rd-gear mesh displacement's rate",
+            |o, p| o.rate_derivatives[2]
         ),
         "der(lash.gear3.displacement)",
+        STATES,
     ),
-    derivative(
-        depends_on(
-            real_out!(96, "der(outputShaft.deflection,2)", "rad/s2", "Rate of the output shaft twist's rate", |o, p| o.rate_derivatives[3]),
-            STATES,
-        ),
+    rate_derivative(
+        real_out!(96, "der(outputShaft.deflection,2)", "rad/s2", "Rate of the output shaft twist's rate", |o, p| o
+            .rate_derivatives[3]),
         "der(outputShaft.deflection)",
+        STATES,
     ),
-    derivative(
-        depends_on(
-            real_out!(97, "der(lash.finalDrive.displacement,2)", "m/s2", "Rate of the final-drive mesh displacement's rate", |o, p| o.rate_derivatives[4]),
-            STATES,
+    rate_derivative(
+        real_out!(
+            97,
+            "der(lash.finalDrive.displacement,2)",
+            "m/s2",
+            "Rate of the final-drive mesh displacement's rate",
+            |o, p| o.rate_derivatives[4]
         ),
         "der(lash.finalDrive.displacement)",
+        STATES,
     ),
-    derivative(
-        depends_on(
-            real_out!(98, "der(lash.driveShaft.displacement,2)", "rad/s2", "Rate of the drive-shaft displacement's rate", |o, p| o.rate_derivatives[5]),
-            STATES_AND_ROAD_DRAG,
+    rate_derivative(
+        real_out!(
+            98,
+            "der(lash.driveShaft.displacement,2)",
+            "rad/s2",
+            "Rate of the drive-shaft displacement's rate",
+            |o, p| o.rate_derivatives[5]
         ),
         "der(lash.driveShaft.displacement)",
+        STATES_AND_ROAD_DRAG,
     ),
     // --- outputs: clunk metrics (definitions in crate::metrics) ---------------------
     depends_on(

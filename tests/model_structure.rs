@@ -90,6 +90,28 @@ fn observe(
     }
 }
 
+/// As `observe`, for a Model Exchange state: the host's states are relative
+/// coordinates, from which the body speeds are walked back along the chain,
+/// so a state moves every speed-derived unknown by roundings of the speeds
+/// (an ulp of 300 rad/s is 6e-14, on rates that are near 0 at the rigid start).
+/// A change counts from 1e-9 of the value plus 1e-12 (in rad/s, m/s or their
+/// rates); a dependency moves it by 1e-4 or more at these perturbations.
+fn observe_beyond_rounding(
+    found: &mut BTreeMap<&'static str, BTreeSet<&'static str>>,
+    c: fmi2Component,
+    known: &'static str,
+    perturb: impl FnOnce(),
+) {
+    let before = unknowns(c);
+    perturb();
+    let after = unknowns(c);
+    for (name, x) in &before {
+        if (after[name] - x).abs() > 1e-9 * x.abs().max(after[name].abs()) + 1e-12 {
+            found.entry(name).or_default().insert(known);
+        }
+    }
+}
+
 fn check(found: &BTreeMap<&'static str, BTreeSet<&'static str>>, knowns: &[&str]) {
     for (unknown, on) in found {
         let stated = declared(unknown);
@@ -158,7 +180,7 @@ fn model_exchange_derivatives_and_outputs_declare_the_states_and_inputs_they_mov
         // A hundredth of the state's nominal size: inside every contact's
         // elastic range, so each law is seen in the mode it is in.
         x[j] += 1e-2 * nominal[j];
-        observe(&mut found, fmu.c, state, || {
+        observe_beyond_rounding(&mut found, fmu.c, state, || {
             assert_eq!(unsafe { fmi2SetContinuousStates(fmu.c, x.as_ptr(), n) }, fmi2OK)
         });
         assert_eq!(unsafe { fmi2SetContinuousStates(fmu.c, x0.as_ptr(), n) }, fmi2OK);
@@ -168,9 +190,9 @@ fn model_exchange_derivatives_and_outputs_declare_the_states_and_inputs_they_mov
     }
     let knowns: Vec<&str> = STATES.iter().chain(&INPUTS).copied().collect();
     check(&found, &knowns);
-    // Each deflection's rate moves with the speeds of its two bodies.
+    // Each deflection's derivative is its rate, a state of its own.
     for der in &DERIVATIVES[..6] {
-        assert_eq!(found[der].len(), 2, "{der}: {:?}", found[der]);
+        assert_eq!(found[der], BTreeSet::from([*der]), "{der}");
     }
 }
 
@@ -293,7 +315,12 @@ fn initial_unknowns_declare_every_known_they_move_with() {
         let moved = found.get(v.name).cloned().unwrap_or_default();
         let undeclared: Vec<_> = moved.difference(&declared).collect();
         assert!(undeclared.is_empty(), "{} moves at initialisation with {undeclared:?}, undeclared", v.name);
-        // The inputs, what an importer's initialisation loop is made of, exactly.
+        // The inputs, what an importer's initialisation loop is made of, exactly;
+        // but the start moves the bodies rigidly, so the rates of the deflection
+        // rates are zero there up to roundings, which an input moves or not by luck.
+        if v.name.ends_with(",2)") {
+            continue;
+        }
         for input in INPUTS.iter().filter(|i| declared.contains(*i)) {
             assert!(moved.contains(input), "{} declares {input} but does not move with it", v.name);
         }
