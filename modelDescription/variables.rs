@@ -1188,6 +1188,16 @@ pub static VARIABLES: &[V] = &[
         "Relative error tolerance of the integrator"
     ),
     real_param!(
+        1065,
+        "solver.fixedStep",
+        fixed_step,
+        FIXED,
+        "s",
+        Some(0.0),
+        Some(1e-3),
+        "Real-time mode: a fixed internal step, each communication step split evenly into steps of at most this, accepted without error control, with at most 4 located events per step (0 = adaptive stepping under solver.tolerance, the default). Must be inside the method's stability limit (about 9.4e-5 s for RK4(3) with the default parameters)"
+    ),
+    real_param!(
         1063,
         "init.engineSpeed",
         initial_engine_speed,

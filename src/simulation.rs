@@ -18,6 +18,26 @@ pub struct ImpactCounts {
 }
 
 /// The model with its discrete state, as the integrator sees it.
+/// Why `solver.fixedStep` cannot run with these parameters, if it cannot: the
+/// real-time mode steps the explicit RK methods at the fixed step, so that
+/// step must be inside their stability limit on the stiffest mode.
+pub fn fixed_step_problem(params: &Params) -> Option<String> {
+    let h = params.fixed_step;
+    if h == 0.0 {
+        return None;
+    }
+    if params.solver_method == Method::Exact {
+        return Some("solver.fixedStep needs solver.method 0 (RK4(3)) or 1 (Dormand-Prince 5(4))".into());
+    }
+    let limit = stability_step_limit(params);
+    (h > limit).then(|| {
+        format!(
+            "solver.fixedStep = {h:e} s is beyond the stability limit {limit:.3e} s of solver.method {} on the stiffest mode",
+            params.solver_method as i32
+        )
+    })
+}
+
 #[derive(Clone, Debug)]
 pub struct Plant {
     pub driveline: Driveline,
@@ -169,7 +189,7 @@ impl HybridSystem<N_STATES> for Plant {
 /// of damping ratios). The error controller would find that limit by itself,
 /// by overshooting it and rejecting the step about one time in twelve. Not set
 /// for element dampers, whose modes' damping is not the parameter's.
-fn stability_step_limit(params: &Params) -> f64 {
+pub fn stability_step_limit(params: &Params) -> f64 {
     if params.damping_model != DampingModel::ModalConstant {
         return f64::INFINITY;
     }
@@ -285,6 +305,7 @@ impl Simulation {
         let plant = Plant::assemble(driveline, params, modes, inputs, ImpactCounts::default(), metrics, last_contacts);
         let mut solver = Integrator::new(params.solver_method, t0, y0, params.tolerance);
         solver.h_max = stability_step_limit(params);
+        solver.fixed_step = params.fixed_step;
         Simulation { plant, solver }
     }
 
@@ -386,7 +407,8 @@ impl Simulation {
     pub fn restore(params: &Params, s: &SimulationState) -> Self {
         let driveline = Driveline::new(params);
         let plant = Plant::assemble(driveline, params, s.modes, s.inputs, s.impacts, s.metrics, s.last_contacts);
-        let solver = s.integrator(params.solver_method, params.tolerance, stability_step_limit(params));
+        let mut solver = s.integrator(params.solver_method, params.tolerance, stability_step_limit(params));
+        solver.fixed_step = params.fixed_step;
         Simulation { plant, solver }
     }
 
@@ -398,6 +420,7 @@ impl Simulation {
         (plant.modes, plant.inputs, plant.impacts, plant.metrics, plant.last_contacts) =
             (s.modes, s.inputs, s.impacts, s.metrics, s.last_contacts);
         let mut solver = s.integrator(self.solver.method, self.solver.rtol, self.solver.h_max);
+        solver.fixed_step = self.solver.fixed_step;
         solver.adopt_cache(&mut self.solver);
         self.solver = solver;
     }

@@ -131,6 +131,9 @@ impl Model for DrivelineFmu {
     }
 
     fn start(p: &Params, t0: f64, inputs: &InputValues) -> Result<Simulation, String> {
+        if let Some(problem) = crate::simulation::fixed_step_problem(p) {
+            return Err(problem);
+        }
         Ok(Simulation::new(p, t0, model_inputs(inputs)))
     }
 

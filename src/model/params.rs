@@ -163,6 +163,9 @@ pub struct Params {
     /// Integration method: RK4(3) (default, cheapest at the default tolerance,
     /// where the stiffest mode bounds the step) or DOPRI5 (for tight tolerances).
     pub solver_method: Method,
+    /// The real-time mode's fixed internal step [s]; 0 (the default) steps
+    /// adaptively under `tolerance`.
+    pub fixed_step: f64,
     /// Engine speed of the consistent initial state [rad/s].
     pub initial_engine_speed: f64,
 
@@ -179,6 +182,11 @@ pub struct Params {
 
 /// Standard gravity [m/s²].
 pub const GRAVITY: f64 = 9.80665;
+
+/// The real-time mode's documented step (`solver.fixedStep`) [s]: 32 steps
+/// per millisecond, half the RK4(3) stability limit on the stiffest mode, the
+/// step its accuracy is stated and measured at.
+pub const REAL_TIME_STEP: f64 = 1e-3 / 32.0;
 
 /// The integrator's default relative tolerance (`solver.tolerance`), also the
 /// model description's `DefaultExperiment` tolerance for a host's integrator.
@@ -266,6 +274,7 @@ impl Default for Params {
             friction_velocity_scale: 1.0e-2,
             tolerance: DEFAULT_TOLERANCE,
             solver_method: Method::Rk43,
+            fixed_step: 0.0,
             initial_engine_speed: 2500.0 * std::f64::consts::PI / 30.0,
             clunk_window_start: 0.0,
             // An upper bound only: final-drive contact pulses last 0.1–0.2 ms and

@@ -5,6 +5,7 @@
 use super::*;
 use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
 use crate::model::layout::LASH_ELEMENTS;
+use crate::model::params::REAL_TIME_STEP;
 use crate::scenarios::{Event, Shape, TorqueEvent};
 use clunk_fmi2::fnv;
 
@@ -439,3 +440,46 @@ fn exact_stepping_meets_the_tight_reference() {
         }
     }
 }
+
+/// Clunk metrics of a run of `event` in `shape`, from the event on.
+fn metrics_of(p: &Params, event: Event, shape: Shape) -> ([f64; 3], Stats) {
+    let sim = run(p, &TorqueEvent::new(event, shape, EVENT_START), |_| {});
+    let m = sim.plant.metrics;
+    ([m.q1(), m.q2(), m.q3()], sim.stats())
+}
+
+/// The real-time mode at its documented step keeps the clunk of the paper's
+/// six events within 2 % of the adaptive run (the bound the mode promises),
+/// with every communication step split into the same number of steps.
+#[test]
+fn the_real_time_mode_keeps_the_clunk_of_the_six_events() {
+    let fixed = Params { fixed_step: REAL_TIME_STEP, ..Params::default() };
+    assert_eq!(fixed_step_problem(&fixed), None);
+    let per_step = (STEP / REAL_TIME_STEP).round() as u64;
+    for event in [Event::TipIn, Event::TipOut] {
+        for shape in [Shape::Step, Shape::Ramp, Shape::Exponential] {
+            let (q_ref, _) = metrics_of(&Params::default(), event, shape);
+            let (q, stats) = metrics_of(&fixed, event, shape);
+            let worst = q.iter().zip(&q_ref).map(|(a, b)| (a / b - 1.0).abs()).fold(0.0, f64::max);
+            println!("{event:?} {shape:?}: Q {q:?} vs adaptive {q_ref:?}: {:.3} %, {stats:?}", 100.0 * worst);
+            assert!(worst <= 0.02, "{event:?} {shape:?}: Q {q:?} vs {q_ref:?}");
+            // Each step ends at a grid point or at a located event.
+            let grid = per_step * (STOP / STEP).round() as u64;
+            assert!(stats.accepted_steps >= grid && stats.accepted_steps <= grid + 2 * stats.events, "{stats:?}");
+            assert_eq!(stats.rejected_steps, 0);
+        }
+    }
+}
+
+/// A fixed step past the stability limit, or with exact stepping, is refused
+/// with the reason.
+#[test]
+fn a_fixed_step_the_method_cannot_take_is_refused() {
+    let limit = stability_step_limit(&Params::default());
+    let beyond = Params { fixed_step: 1.01 * limit, ..Params::default() };
+    assert!(fixed_step_problem(&beyond).is_some_and(|m| m.contains("stability limit")));
+    let exact = Params { fixed_step: REAL_TIME_STEP, solver_method: Method::Exact, ..Params::default() };
+    assert!(fixed_step_problem(&exact).is_some_and(|m| m.contains("solver.method")));
+    assert_eq!(fixed_step_problem(&Params { fixed_step: 0.99 * limit, ..Params::default() }), None);
+}
+

@@ -8,7 +8,7 @@
 use super::approx;
 use super::dopri5::Dopri5;
 use super::rk43::Rk43;
-use super::roots::illinois;
+use super::roots::illinois_within;
 use super::{HybridSystem, MAX_EVENTS};
 
 /// The integration method of an [`Integrator`].
@@ -122,6 +122,12 @@ const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
 /// More events than this without the time advancing is a chattering (Zeno) mode.
 pub(super) const MAX_EVENTS_AT_ONE_TIME: u32 = 64;
+/// The real-time mode's bounds per fixed step: events located in it (each
+/// costs a step to the event and one on to the step's end; past them, what
+/// crosses switches at the step's end, as in fixed-step RK4), and switching
+/// function evaluations per located event.
+pub const FIXED_STEP_LOCATED_EVENTS: u32 = 4;
+pub const FIXED_STEP_ROOT_EVALUATIONS: u32 = 12;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -169,6 +175,10 @@ pub struct Integrator<const N: usize> {
     /// Largest step; for exact stepping, the interval at which the switching
     /// functions are sampled.
     pub h_max: f64,
+    /// The real-time mode's step [s], 0 for adaptive stepping: each call to
+    /// `advance` splits its span evenly into steps of at most this, accepted
+    /// without error control, with events located within fixed budgets.
+    pub fixed_step: f64,
     pub stats: Stats,
     /// Exact stepping's matrices per mode met: derived from the system, not state.
     pub(super) exact: super::exact::Cache<N>,
@@ -186,6 +196,7 @@ impl<const N: usize> Integrator<N> {
             err_old: 1e-4,
             rtol,
             h_max: f64::INFINITY,
+            fixed_step: 0.0,
             stats: Stats::default(),
             exact: Default::default(),
         }
@@ -223,6 +234,7 @@ impl<const N: usize> Integrator<N> {
             err_old,
             rtol,
             h_max: f64::INFINITY,
+            fixed_step: 0.0,
             stats,
             exact: Default::default(),
         }
@@ -334,6 +346,18 @@ impl<const N: usize> Integrator<N> {
         let inv_atol: [f64; N] = std::array::from_fn(|i| 1.0 / atol[i]);
         let mut events_here = 0u32;
         let mut last_rejected = false;
+        // The real-time mode's grid: `n` equal steps from here to `t_end`; the
+        // step in progress ends at grid point `k`.
+        let fixed = self.fixed_step > 0.0;
+        let (grid_start, grid_steps, grid_h) = if fixed {
+            let span = t_end - self.t;
+            let n = ((span / self.fixed_step) * (1.0 - 1e-12)).ceil().max(1.0);
+            (self.t, n as u64, span / n)
+        } else {
+            (self.t, 0, 0.0)
+        };
+        let mut grid_k = 1u64;
+        let mut located_in_step = 0u32;
 
         while self.t < t_end {
             if !self.k1_valid {
@@ -350,19 +374,33 @@ impl<const N: usize> Integrator<N> {
                 self.t = t_end;
                 break;
             }
-            if self.h <= 0.0 {
-                self.h = self.initial_step(&atol, &rtol, remaining);
-            }
-            let h_natural = self.h.min(self.h_max);
-            let clipped = h_natural >= remaining;
-            let h = if clipped { remaining } else { h_natural };
+            let (h, h_natural, clipped) = if fixed {
+                let grid_end = if grid_k >= grid_steps { t_end } else { grid_start + grid_k as f64 * grid_h };
+                if grid_end - self.t <= 1e-13 * grid_end.abs().max(1.0) {
+                    // An event located at this grid point: the step to it is done.
+                    self.t = grid_end;
+                    grid_k += 1;
+                    located_in_step = 0;
+                    continue;
+                }
+                let h = grid_end - self.t;
+                (h, h, grid_k >= grid_steps)
+            } else {
+                if self.h <= 0.0 {
+                    self.h = self.initial_step(&atol, &rtol, remaining);
+                }
+                let h_natural = self.h.min(self.h_max);
+                let clipped = h_natural >= remaining;
+                (if clipped { remaining } else { h_natural }, h_natural, clipped)
+            };
             let t = self.t;
 
             // The switching functions at the step end come with its derivative.
             let events_at_end = if n_events > 0 { Some(&mut g) } else { None };
             M::step(sys, t, &self.y, &self.k1, h, &mut trial, events_at_end);
             self.stats.rhs_evaluations += M::NEW_STAGES;
-            let err2 = Self::error_mean_square(&self.y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol);
+            let err2 =
+                if fixed { 0.0 } else { Self::error_mean_square(&self.y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol) };
 
             if err2.is_nan() || err2 > 1.0 {
                 let err = err2.sqrt();
@@ -390,7 +428,9 @@ impl<const N: usize> Integrator<N> {
 
             // Events: any switching function on the wrong side at the step end.
             let mut event: Option<(f64, usize)> = None;
-            if n_events > 0 {
+            let locate = !fixed || located_in_step < FIXED_STEP_LOCATED_EVENTS;
+            let budget = if fixed { FIXED_STEP_ROOT_EVALUATIONS } else { 100 };
+            if n_events > 0 && locate {
                 let crossed = (0..n_events).any(|j| g[j] * signs[j] < 0.0);
                 if crossed {
                     let dense = M::dense(&trial, &self.y, &self.k1, h);
@@ -418,7 +458,7 @@ impl<const N: usize> Integrator<N> {
                         // Left end taken on the expected side: the previous event may
                         // have left the value a round-off on the wrong side.
                         let g_lo = signs[j] * f64::MIN_POSITIVE;
-                        let theta = illinois(0.0, g_lo, theta_hi, g_hi, 1e-12, &mut probe);
+                        let theta = illinois_within(0.0, g_lo, theta_hi, g_hi, 1e-12, budget, &mut probe);
                         event = Some((theta, j));
                     }
                 }
@@ -426,6 +466,9 @@ impl<const N: usize> Integrator<N> {
 
             if let Some((theta, j)) = event {
                 let dense = M::dense(&trial, &self.y, &self.k1, h);
+                if fixed {
+                    Self::sample_inside(sys, &dense, t, h, theta);
+                }
                 let t_ev = t + theta * h;
                 self.y = dense.at(theta);
                 if t_ev - self.t > 1e-12 * t_ev.abs().max(1.0) {
@@ -439,17 +482,30 @@ impl<const N: usize> Integrator<N> {
                 sys.on_event(self.t, &self.y, j);
                 sys.expected_signs(self.t, &self.y, &mut signs);
                 self.stats.events += 1;
+                located_in_step += 1;
                 // New mode, new law: the next step's first stage is needed now.
                 first_stage(sys, self.t, &self.y, &mut self.k1);
                 self.stats.rhs_evaluations += 1;
                 self.k1_valid = true;
-                // The step was good up to the event: keep its size as proposal.
-                self.h = h_natural.max(h_next.min(h_natural));
+                if !fixed {
+                    // The step was good up to the event: keep its size as proposal.
+                    self.h = h_natural.max(h_next.min(h_natural));
+                }
             } else {
+                let (y_start, k1_start) = (self.y, self.k1);
                 self.t = if clipped { t_end } else { t + h };
                 self.y = trial.y1;
                 self.k1 = trial.k_end;
-                self.h = if clipped { h_natural.max(h_next) } else { h_next };
+                if fixed {
+                    Self::sample_inside(sys, &M::dense(&trial, &y_start, &k1_start, h), t, h, 1.0);
+                    grid_k += 1;
+                    located_in_step = 0;
+                    if !locate && n_events > 0 {
+                        self.switch_at_step_end(sys, &mut signs);
+                    }
+                } else {
+                    self.h = if clipped { h_natural.max(h_next) } else { h_next };
+                }
                 if !self.y.iter().all(|v| v.is_finite()) {
                     return Err(SolverError::NonFinite { t: self.t });
                 }
@@ -458,6 +514,54 @@ impl<const N: usize> Integrator<N> {
         }
         Ok(())
     }
+}
+
+impl<const N: usize> Integrator<N> {
+    /// The real-time mode's fixed step is longer than a fast transient the
+    /// system watches (an impact pulse's peak): the points it asks for inside
+    /// the step, before `theta`, on the dense output. The adaptive steps are
+    /// short there by themselves.
+    fn sample_inside<S: HybridSystem<N>, D: DenseOutput<N>>(sys: &mut S, dense: &D, t: f64, h: f64, theta: f64) {
+        let points = sys.samples_per_interval(t);
+        for i in 1..points {
+            let sigma = i as f64 / points as f64;
+            if sigma >= theta {
+                break;
+            }
+            let (ts, ys) = (t + sigma * h, dense.at(sigma));
+            let mut dy = [0.0; N];
+            sys.rhs(ts, &ys, &mut dy);
+            sys.on_step_with_derivative(ts, &ys, &dy);
+        }
+    }
+
+    /// Past the real-time mode's budget of located events in a step: every
+    /// switching function on the wrong side at the step's end fires there,
+    /// lowest index first, until the modes agree with the state (bounded by
+    /// one switch per function).
+    #[cold]
+    fn switch_at_step_end<S: HybridSystem<N>>(&mut self, sys: &mut S, signs: &mut [f64; MAX_EVENTS]) {
+        let n_events = sys.event_count();
+        let mut g = [0.0; MAX_EVENTS];
+        let mut switched = false;
+        for _ in 0..n_events {
+            sys.events(self.t, &self.y, &mut g);
+            let Some(j) = (0..n_events).find(|&j| !on_expected_side(g[j], signs[j])) else { break };
+            sys.on_event(self.t, &self.y, j);
+            sys.expected_signs(self.t, &self.y, signs);
+            self.stats.events += 1;
+            switched = true;
+        }
+        if switched {
+            first_stage(sys, self.t, &self.y, &mut self.k1);
+            self.stats.rhs_evaluations += 1;
+        }
+    }
+}
+
+/// Whether switching-function value `g` is on the side sign `s` asks for.
+fn on_expected_side(g: f64, s: f64) -> bool {
+    g * s >= 0.0
 }
 
 /// The right-hand side where a step starts afresh (after an input jump or an

@@ -3,10 +3,25 @@
 /// Finds `t` in `[a, b]` with `g(t) = 0`, given `ga = g(a)` and `gb = g(b)` of
 /// opposite signs (`gb` non-zero). Returns the right end of the final bracket,
 /// a point strictly on the far side of the crossing, so the switch has happened.
-pub fn illinois(mut a: f64, mut ga: f64, mut b: f64, mut gb: f64, t_tol: f64, mut g: impl FnMut(f64) -> f64) -> f64 {
+pub fn illinois(a: f64, ga: f64, b: f64, gb: f64, t_tol: f64, g: impl FnMut(f64) -> f64) -> f64 {
+    illinois_within(a, ga, b, gb, t_tol, 100, g)
+}
+
+/// [`illinois`] with at most `budget` evaluations of `g`: where a bounded cost
+/// matters more than the last digits (the real-time mode), the bracket's far
+/// end after the budget, still past the crossing.
+pub fn illinois_within(
+    mut a: f64,
+    mut ga: f64,
+    mut b: f64,
+    mut gb: f64,
+    t_tol: f64,
+    budget: u32,
+    mut g: impl FnMut(f64) -> f64,
+) -> f64 {
     debug_assert!(ga * gb <= 0.0);
     let mut side = 0i8;
-    for _ in 0..100 {
+    for _ in 0..budget {
         if (b - a).abs() <= t_tol {
             break;
         }
@@ -47,6 +62,18 @@ mod tests {
         let r = illinois(0.0, f(0.0), 1.0, f(1.0), 1e-14, f);
         assert!((r - 0.3f64.cbrt()).abs() < 1e-13);
         assert!(f(r) >= 0.0);
+    }
+
+    #[test]
+    fn a_budget_bounds_the_evaluations_and_stays_past_the_root() {
+        let mut calls = 0;
+        let f = |t: f64| t * t * t - 0.3;
+        let r = illinois_within(0.0, f(0.0), 1.0, f(1.0), 1e-14, 5, |t| {
+            calls += 1;
+            f(t)
+        });
+        assert_eq!(calls, 5);
+        assert!(f(r) > 0.0 && r - 0.3f64.cbrt() < 0.05, "{r}");
     }
 
     #[test]
