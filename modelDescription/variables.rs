@@ -1195,7 +1195,7 @@ pub static VARIABLES: &[V] = &[
         "s",
         Some(0.0),
         Some(1e-3),
-        "Real-time mode: a fixed internal step, each communication step split evenly into steps of at most this, accepted without error control, with at most 4 located events per step (0 = adaptive stepping under solver.tolerance, the default). Must be inside the method's stability limit (about 9.4e-5 s for RK4(3) with the default parameters)"
+        "Real-time mode: a fixed internal step, each communication step split evenly into steps of at most this, accepted without error control, with at most 4 located events per step (0 = adaptive stepping under solver.tolerance, the default). Must be inside the method's stability limit (about 9.6e-5 s for RK4(3) with the default parameters)"
     ),
     real_param!(
         1063,

@@ -69,6 +69,18 @@ impl Shape {
     }
 }
 
+/// A drive cycle of repeated clunks, each second a shape-B tip-in at 0.1 s and a
+/// shape-B tip-out at 0.6 s (the real-time benchmark's and test's cycle): the
+/// mean engine torque [N·m] and its rate [N·m/s] at `t`.
+pub fn drive_cycle_torque(t: f64) -> (f64, f64) {
+    let s = t - t.floor();
+    if s < 0.6 {
+        TorqueEvent::new(Event::TipIn, Shape::Ramp, 0.1).torque(s)
+    } else {
+        TorqueEvent::new(Event::TipOut, Shape::Ramp, 0.6).torque(s)
+    }
+}
+
 impl TorqueEvent {
     pub fn new(event: Event, shape: Shape, start: f64) -> Self {
         TorqueEvent { event, shape, start }

@@ -42,6 +42,12 @@ and drive-shaft spline lashes, the 3rd-gear and final-drive backlashes, transaxl
 5 % modal damping. Co-Simulation with an internal adaptive integrator (RK4(3) by default, Dormand&ndash;Prince 5(4)
 with <code>solver.method</code> = 1, exact stepping of each contact configuration's linear dynamics with
 <code>solver.method</code> = 2) that locates every contact and stage switch. Inputs may be ramped inside a step with <code>fmi2SetRealInputDerivatives</code> (order 1).</p>
+<p>Real-time mode (hardware-in-the-loop masters): <code>solver.fixedStep</code> = 3.125e-5 s (1/32 ms, the step its
+accuracy is stated at; 0 = adaptive, the default). Each <code>fmi2DoStep</code> is split evenly into fixed RK steps of at
+most that length, accepted without error control; at most 4 events are located per fixed step, each within 12
+switching-function evaluations; no heap allocation and no logging after initialisation. Over a 60 s cycle of
+repeated tip-ins and tip-outs the clunk metrics Q1&ndash;Q3 of the paper's six events stay within 0.6 % of the adaptive
+run. A step beyond the method's stability limit is refused at <code>fmi2ExitInitializationMode</code>.</p>
 <p>Model Exchange: 13 continuous states in relative coordinates (the six element deflections, their six rates
 <code>der(&lt;deflection&gt;)</code> and the wheel speed), so a host's relative tolerance controls the relative motion
 impacts are made of, with nominal values sized to each; 14 event indicators: the exact contact model's 13 switching functions (each lash flank, each clutch

@@ -184,7 +184,7 @@ pub struct Params {
 pub const GRAVITY: f64 = 9.80665;
 
 /// The real-time mode's documented step (`solver.fixedStep`) [s]: 32 steps
-/// per millisecond, half the RK4(3) stability limit on the stiffest mode, the
+/// per millisecond, a third of the RK4(3) stability limit on the stiffest mode, the
 /// step its accuracy is stated and measured at.
 pub const REAL_TIME_STEP: f64 = 1e-3 / 32.0;
 

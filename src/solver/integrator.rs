@@ -350,8 +350,11 @@ impl<const N: usize> Integrator<N> {
         // step in progress ends at grid point `k`.
         let fixed = self.fixed_step > 0.0;
         let (grid_start, grid_steps, grid_h) = if fixed {
+            // A span up to 1e-6 longer than whole steps is whole steps: the
+            // master's times lose digits as they grow (an ulp at 17 s is
+            // 3.6e-12 of a 1 ms step), and a step 1e-6 long is no less stable.
             let span = t_end - self.t;
-            let n = ((span / self.fixed_step) * (1.0 - 1e-12)).ceil().max(1.0);
+            let n = ((span / self.fixed_step) * (1.0 - 1e-6)).ceil().max(1.0);
             (self.t, n as u64, span / n)
         } else {
             (self.t, 0, 0.0)

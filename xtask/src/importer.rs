@@ -238,7 +238,8 @@ impl ModelDescription {
 }
 
 pub struct Fmu {
-    _lib: Library,
+    /// The loaded binary; none for the driveline linked into this process.
+    _lib: Option<Library>,
     _dir: PathBuf,
     pub guid: String,
     pub model_identifier: String,
@@ -318,8 +319,41 @@ impl Fmu {
             get_state: sym!(b"fmi2GetFMUstate", StateOutFn),
             set_state: sym!(b"fmi2SetFMUstate", StateInFn),
             free_state: sym!(b"fmi2FreeFMUstate", StateOutFn),
-            _lib: lib,
+            _lib: Some(lib),
             _dir: dir.to_path_buf(),
+        })
+    }
+
+    /// DrivelineClunk built into this process, through the same exported
+    /// functions the packaged binary has: for measurements a loaded library
+    /// hides from the process (the heap allocations a call makes).
+    pub fn driveline_in_process() -> Result<Fmu, String> {
+        use driveline_clunk::fmu::exports as e;
+        let md = ModelDescription::parse(&driveline_clunk::fmu::model_description_xml())?;
+        Ok(Fmu {
+            guid: md.guid,
+            model_identifier: md.model_identifier,
+            variables: md.variables.into_iter().map(|v| (v.name.clone(), v)).collect(),
+            binary_size: 0,
+            instantiate: e::fmi2Instantiate,
+            free: e::fmi2FreeInstance,
+            setup: e::fmi2SetupExperiment,
+            enter_init: e::fmi2EnterInitializationMode,
+            exit_init: e::fmi2ExitInitializationMode,
+            terminate: e::fmi2Terminate,
+            get_real: e::fmi2GetReal,
+            set_real: e::fmi2SetReal,
+            get_integer: e::fmi2GetInteger,
+            set_integer: e::fmi2SetInteger,
+            get_boolean: e::fmi2GetBoolean,
+            set_boolean: e::fmi2SetBoolean,
+            set_input_derivatives: e::fmi2SetRealInputDerivatives,
+            do_step: e::fmi2DoStep,
+            get_state: e::fmi2GetFMUstate,
+            set_state: e::fmi2SetFMUstate,
+            free_state: e::fmi2FreeFMUstate,
+            _lib: None,
+            _dir: PathBuf::new(),
         })
     }
 

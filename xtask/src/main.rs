@@ -74,6 +74,9 @@ tasks:
   bench       time the FMU through its C ABI (tip-in/tip-out B) against baselines, and as Model Exchange
               under fmpy (with .venv) against Co-Simulation; writes target/bench/bench.json
               [--reps N] repetitions (default 7), [--no-fmpy] without the fmpy runs
+              `bench grade`: road.grade set every step against not set
+              `bench realtime`: the real-time mode over a 60 s drive cycle (per-step thread CPU times,
+              allocations after initialisation, the six events' Q1-Q3 against adaptive)
   report      recompute the paper's Tables 1, 3-5 and Figures 7, 8, 10 with the FMU into docs/paper/README.md
   scenarios   write the paper's six torque events as FMI cross-check input files docs/paper/scenarios/*_in.csv
   ssp         build both FMUs and write the closed loop as SSP 1.0 archives, one per anti-jerk mode

@@ -88,7 +88,9 @@ macro_rules! conformance_api {
 
 /// Defines the test binary's global allocator, one that counts the heap bytes
 /// each thread holds, and `live_bytes_on_this_thread()`, so a test can prove
-/// that freeing instances returns everything they and their FMU states took.
+/// that freeing instances returns everything they and their FMU states took;
+/// and `allocations_on_this_thread()`, the allocations made so far, so a test
+/// can prove that a stretch of calls allocates nothing.
 #[macro_export]
 macro_rules! counting_allocator {
     () => {
@@ -100,10 +102,19 @@ macro_rules! counting_allocator {
 
             thread_local! {
                 static LIVE_BYTES: Cell<isize> = const { Cell::new(0) };
+                static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
             }
 
             fn count(delta: isize) {
                 let _ = LIVE_BYTES.try_with(|b| b.set(b.get() + delta));
+                if delta > 0 {
+                    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+                }
+            }
+
+            #[allow(dead_code)]
+            pub fn allocations_on_this_thread() -> u64 {
+                ALLOCATIONS.with(|n| n.get())
             }
 
             pub fn live_bytes_on_this_thread() -> isize {
@@ -142,6 +153,7 @@ macro_rules! counting_allocator {
             #[global_allocator]
             static ALLOCATOR: CountingAllocator = CountingAllocator;
         }
-        use heap_count::live_bytes_on_this_thread;
+        #[allow(unused_imports)]
+        use heap_count::{allocations_on_this_thread, live_bytes_on_this_thread};
     };
 }

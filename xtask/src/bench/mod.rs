@@ -7,6 +7,7 @@
 //! solution is DOPRI5 at a tolerance of 1e-10.
 //! Prints a table and writes `target/bench/bench.json`.
 //! `cargo xtask bench grade`: the cost of a tunable parameter set every step.
+//! `cargo xtask bench realtime`: the real-time mode's cost per step and accuracy.
 //!
 //! Timed runs read no outputs; accuracy comes from separate, identical runs
 //! that read `torque.finalDrive` and `speed.differential` after every step
@@ -22,6 +23,7 @@
 
 mod abi;
 mod accuracy;
+mod allocations;
 mod clock;
 mod fmpy;
 mod grade;
@@ -30,6 +32,7 @@ mod json;
 mod library;
 mod machine;
 mod measure;
+mod realtime;
 mod rk4;
 mod stats;
 mod text;
@@ -126,6 +129,9 @@ fn timer_cost() -> f64 {
 pub fn run(args: &[String]) -> Result<(), String> {
     if args.first().is_some_and(|a| a == "grade") {
         return grade::bench(&args[1..]);
+    }
+    if args.first().is_some_and(|a| a == "realtime") {
+        return realtime::bench(&args[1..]);
     }
     let Options { reps, fmpy } = options(args)?;
     let start = Instant::now();
