@@ -462,45 +462,32 @@ pub static VARIABLES: &[V] = &[
         ),
         RIGID_START,
     ),
-    local(
-        depends_on(
-            real_out!(86, "der(speed.engine)", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o
-                .loads
-                .accel[0]),
-            STATES_AND_ENGINE_TORQUE,
-        ),
-    ),
-    local(
-        depends_on(
-            real_out!(87, "der(speed.clutchHub)", "rad/s2", "Clutch hub angular acceleration", |o, p| o.loads.accel[1]),
-            STATES_AND_ENGINE_TORQUE,
-        ),
-    ),
-    local(
-        real_out!(88, "der(speed.inputShaft)", "rad/s2", "Input shaft angular acceleration", |o, p| o.loads.accel[2]),
-    ),
-    local(
-        real_out!(
-            89,
-            "der(speed.outputShaftA)",
-            "rad/s2",
-            "Output shaft (3rd-gear part) angular acceleration",
-            |o, p| o.loads.accel[3]
-        ),
-    ),
-    local(
-        real_out!(
-            90,
-            "der(speed.outputShaftB)",
-            "rad/s2",
-            "Output shaft (pinion part) angular acceleration",
-            |o, p| o.loads.accel[4]
-        ),
-    ),
-    local(
-        real_out!(91, "der(speed.differential)", "rad/s2", "Differential angular acceleration", |o, p| o.loads.accel
-            [5]),
-    ),
+    local(depends_on(
+        real_out!(86, "der(speed.engine)", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[0]),
+        STATES_AND_ENGINE_TORQUE,
+    )),
+    local(depends_on(
+        real_out!(87, "der(speed.clutchHub)", "rad/s2", "Clutch hub angular acceleration", |o, p| o.loads.accel[1]),
+        STATES_AND_ENGINE_TORQUE,
+    )),
+    local(real_out!(88, "der(speed.inputShaft)", "rad/s2", "Input shaft angular acceleration", |o, p| o.loads.accel[2])),
+    local(real_out!(
+        89,
+        "der(speed.outputShaftA)",
+        "rad/s2",
+        "Output shaft (3rd-gear part) angular acceleration",
+        |o, p| o.loads.accel[3]
+    )),
+    local(real_out!(
+        90,
+        "der(speed.outputShaftB)",
+        "rad/s2",
+        "Output shaft (pinion part) angular acceleration",
+        |o, p| o.loads.accel[4]
+    )),
+    local(real_out!(91, "der(speed.differential)", "rad/s2", "Differential angular acceleration", |o, p| o
+        .loads
+        .accel[5])),
     derivative(
         depends_on(
             real_out!(92, "der(speed.wheels)", "rad/s2", "Wheels + vehicle angular acceleration", |o, p| o.loads.accel
@@ -513,42 +500,78 @@ pub static VARIABLES: &[V] = &[
     // (the engine torque reaches the engine and hub, the road drag the wheels).
     derivative(
         depends_on(
-            real_out!(93, "der(clutch.deflection,2)", "rad/s2", "Rate of the clutch damper deflection's rate", |o, p| o.rate_derivatives[0]),
+            real_out!(
+                93,
+                "der(clutch.deflection,2)",
+                "rad/s2",
+                "Rate of the clutch damper deflection's rate",
+                |o, p| o.rate_derivatives[0]
+            ),
             STATES_AND_ENGINE_TORQUE,
         ),
         "der(clutch.deflection)",
     ),
     derivative(
         depends_on(
-            real_out!(94, "der(lash.inputSpline.displacement,2)", "rad/s2", "Rate of the hub-spline displacement's rate", |o, p| o.rate_derivatives[1]),
+            real_out!(
+                94,
+                "der(lash.inputSpline.displacement,2)",
+                "rad/s2",
+                "Rate of the hub-spline displacement's rate",
+                |o, p| o.rate_derivatives[1]
+            ),
             STATES_AND_ENGINE_TORQUE,
         ),
         "der(lash.inputSpline.displacement)",
     ),
     derivative(
         depends_on(
-            real_out!(95, "der(lash.gear3.displacement,2)", "m/s2", "Rate of the 3rd-gear mesh displacement's rate", |o, p| o.rate_derivatives[2]),
+            real_out!(
+                95,
+                "der(lash.gear3.displacement,2)",
+                "m/s2",
+                "Rate of the 3rd-gear mesh displacement's rate",
+                |o, p| o.rate_derivatives[2]
+            ),
             STATES,
         ),
         "der(lash.gear3.displacement)",
     ),
     derivative(
         depends_on(
-            real_out!(96, "der(outputShaft.deflection,2)", "rad/s2", "Rate of the output shaft twist's rate", |o, p| o.rate_derivatives[3]),
+            real_out!(
+                96,
+                "der(outputShaft.deflection,2)",
+                "rad/s2",
+                "Rate of the output shaft twist's rate",
+                |o, p| o.rate_derivatives[3]
+            ),
             STATES,
         ),
         "der(outputShaft.deflection)",
     ),
     derivative(
         depends_on(
-            real_out!(97, "der(lash.finalDrive.displacement,2)", "m/s2", "Rate of the final-drive mesh displacement's rate", |o, p| o.rate_derivatives[4]),
+            real_out!(
+                97,
+                "der(lash.finalDrive.displacement,2)",
+                "m/s2",
+                "Rate of the final-drive mesh displacement's rate",
+                |o, p| o.rate_derivatives[4]
+            ),
             STATES,
         ),
         "der(lash.finalDrive.displacement)",
     ),
     derivative(
         depends_on(
-            real_out!(98, "der(lash.driveShaft.displacement,2)", "rad/s2", "Rate of the drive-shaft displacement's rate", |o, p| o.rate_derivatives[5]),
+            real_out!(
+                98,
+                "der(lash.driveShaft.displacement,2)",
+                "rad/s2",
+                "Rate of the drive-shaft displacement's rate",
+                |o, p| o.rate_derivatives[5]
+            ),
             STATES_AND_ROAD_DRAG,
         ),
         "der(lash.driveShaft.displacement)",

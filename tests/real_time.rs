@@ -6,9 +6,9 @@
 mod common;
 
 use common::Fmu;
+use driveline_clunk::fmu::types::fmi2Error;
 use driveline_clunk::model::params::REAL_TIME_STEP;
 use driveline_clunk::scenarios::drive_cycle_torque;
-use driveline_clunk::fmu::types::fmi2Error;
 
 clunk_fmi2::counting_allocator!();
 
@@ -34,7 +34,10 @@ fn the_drive_cycle_allocates_nothing_after_initialisation() {
             // Counters read once a second (a read is no allocation either).
             let (s, e) = (fmu.get_integer("solver.steps"), fmu.get_integer("solver.events"));
             let (new_steps, new_events) = (s - steps, e - events);
-            assert!(new_steps >= 1000 * per_step && new_steps <= 1000 * per_step + 2 * new_events, "{new_steps} steps, {new_events} events in second {k}");
+            assert!(
+                new_steps >= 1000 * per_step && new_steps <= 1000 * per_step + 2 * new_events,
+                "{new_steps} steps, {new_events} events in second {k}"
+            );
             most_events_in_a_step = most_events_in_a_step.max(new_events);
             (steps, events) = (s, e);
         }

@@ -482,4 +482,3 @@ fn a_fixed_step_the_method_cannot_take_is_refused() {
     assert!(fixed_step_problem(&exact).is_some_and(|m| m.contains("solver.method")));
     assert_eq!(fixed_step_problem(&Params { fixed_step: 0.99 * limit, ..Params::default() }), None);
 }
-

@@ -402,8 +402,11 @@ impl<const N: usize> Integrator<N> {
             let events_at_end = if n_events > 0 { Some(&mut g) } else { None };
             M::step(sys, t, &self.y, &self.k1, h, &mut trial, events_at_end);
             self.stats.rhs_evaluations += M::NEW_STAGES;
-            let err2 =
-                if fixed { 0.0 } else { Self::error_mean_square(&self.y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol) };
+            let err2 = if fixed {
+                0.0
+            } else {
+                Self::error_mean_square(&self.y, &trial.y1, &trial.e, &atol, &rtol, &inv_atol)
+            };
 
             if err2.is_nan() || err2 > 1.0 {
                 let err = err2.sqrt();

@@ -16,6 +16,9 @@ pub const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 pub const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
 /// The Open Simulation Platform's annotations, which libcosim reads.
 pub const NS_OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
+/// OpenModelica's annotations: OMSimulator imports a system only with its
+/// simulation information (a system without one is of no type it knows).
+pub const NS_OMS: &str = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Connector {
@@ -209,7 +212,7 @@ impl Ssd {
         let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
         let _ = writeln!(
             s,
-            "<ssd:SystemStructureDescription xmlns:ssd=\"{NS_SSD}\" xmlns:ssc=\"{NS_SSC}\" xmlns:ssv=\"{NS_SSV}\" xmlns:osp=\"{NS_OSP}\"\n    \
+            "<ssd:SystemStructureDescription xmlns:ssd=\"{NS_SSD}\" xmlns:ssc=\"{NS_SSC}\" xmlns:ssv=\"{NS_SSV}\" xmlns:osp=\"{NS_OSP}\" xmlns:oms=\"{NS_OMS}\"\n    \
              version=\"1.0\" name=\"{}\" generationTool=\"{}\">",
             escape(&self.name),
             escape(&self.generation_tool)
@@ -257,6 +260,15 @@ impl Ssd {
                 );
             }
             let _ = writeln!(s, "    </ssd:Connections>");
+        }
+        if let Some(h) = self.default_experiment.as_ref().and_then(|ex| ex.base_step) {
+            // A co-simulation of the components at the base step, as OMSimulator names it.
+            let _ = writeln!(
+                s,
+                "    <ssd:Annotations>\n      <ssc:Annotation type=\"org.openmodelica\">\n        <oms:Annotations>\n          \
+                 <oms:SimulationInformation>\n            <oms:FixedStepMaster description=\"oms-ma\" stepSize=\"{h:?}\"/>\n          \
+                 </oms:SimulationInformation>\n        </oms:Annotations>\n      </ssc:Annotation>\n    </ssd:Annotations>"
+            );
         }
         let _ = writeln!(s, "  </ssd:System>");
         if let Some(ex) = &self.default_experiment {
