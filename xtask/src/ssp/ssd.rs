@@ -262,11 +262,15 @@ impl Ssd {
             let _ = writeln!(s, "    </ssd:Connections>");
         }
         if let Some(h) = self.default_experiment.as_ref().and_then(|ex| ex.base_step) {
-            // A co-simulation of the components at the base step, as OMSimulator names it.
+            // A co-simulation of the components at the base step, as OMSimulator
+            // names it; OMSimulator passes the tolerance to every fmi2SetupExperiment
+            // as defined, so it is the driveline's own default, which changes nothing.
+            let tolerance = driveline_clunk::model::params::DEFAULT_TOLERANCE;
             let _ = writeln!(
                 s,
                 "    <ssd:Annotations>\n      <ssc:Annotation type=\"org.openmodelica\">\n        <oms:Annotations>\n          \
-                 <oms:SimulationInformation>\n            <oms:FixedStepMaster description=\"oms-ma\" stepSize=\"{h:?}\"/>\n          \
+                 <oms:SimulationInformation>\n            <oms:FixedStepMaster description=\"oms-ma\" stepSize=\"{h:?}\" \
+                 absoluteTolerance=\"{tolerance:?}\" relativeTolerance=\"{tolerance:?}\"/>\n          \
                  </oms:SimulationInformation>\n        </oms:Annotations>\n      </ssc:Annotation>\n    </ssd:Annotations>"
             );
         }
