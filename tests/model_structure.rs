@@ -12,6 +12,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use driveline_clunk::fmu::exports::*;
 use driveline_clunk::fmu::types::*;
 use driveline_clunk::fmu::variables::{Access, Causality, DERIVATIVES, Dependencies, STATES, V, VARIABLES, VarType};
+use driveline_clunk::model::params::REAL_TIME_STEP;
 
 const INPUTS: [&str; 2] = ["engineTorque", "roadDragTorque"];
 
@@ -269,6 +270,9 @@ fn perturbations() -> Vec<(&'static str, Known)> {
             Access::Input { start, .. } => {
                 Known::Real(v, start + if v.name == "roadDragTorque" { 5000.0 } else { 100.0 })
             }
+            // A fixed step must also be inside its method's stability limit,
+            // which no range can state: the documented one.
+            Access::RealParam { .. } if v.name == "solver.fixedStep" => Known::Real(v, REAL_TIME_STEP),
             Access::RealParam { get, .. } => {
                 let x = get(&defaults);
                 let up = if x == 0.0 { 1e-3 } else { x * 1.01 };
