@@ -30,7 +30,7 @@ pub struct FmuCrate {
 }
 
 pub const DRIVELINE: FmuCrate =
-    FmuCrate { package: "clunk-fmu", lib_name: "driveline_clunk", model_identifier: "DrivelineClunk", dir: "." };
+    FmuCrate { package: "driveline-clunk", lib_name: "driveline_clunk", model_identifier: "DrivelineClunk", dir: "." };
 pub const ENGINE_ECU: FmuCrate =
     FmuCrate { package: "engine-ecu", lib_name: "engine_ecu", model_identifier: "EngineEcu", dir: "engine_ecu" };
 pub const ALL: [&FmuCrate; 2] = [&DRIVELINE, &ENGINE_ECU];
