@@ -84,11 +84,7 @@ fn observe(
     known: &'static str,
     perturb: impl FnOnce(),
 ) {
-    let before = unknowns(c);
-    perturb();
-    for name in changed(&before, &unknowns(c)) {
-        found.entry(name).or_default().insert(known);
-    }
+    observe_by(found, c, known, perturb, |before, after| before.to_bits() != after.to_bits());
 }
 
 /// As `observe`, for a Model Exchange state: the host's states are relative
@@ -103,11 +99,23 @@ fn observe_beyond_rounding(
     known: &'static str,
     perturb: impl FnOnce(),
 ) {
+    observe_by(found, c, known, perturb, |before, after| {
+        (after - before).abs() > 1e-9 * before.abs().max(after.abs()) + 1e-12
+    });
+}
+
+fn observe_by(
+    found: &mut BTreeMap<&'static str, BTreeSet<&'static str>>,
+    c: fmi2Component,
+    known: &'static str,
+    perturb: impl FnOnce(),
+    moved: impl Fn(f64, f64) -> bool,
+) {
     let before = unknowns(c);
     perturb();
     let after = unknowns(c);
     for (name, x) in &before {
-        if (after[name] - x).abs() > 1e-9 * x.abs().max(after[name].abs()) + 1e-12 {
+        if moved(*x, after[name]) {
             found.entry(name).or_default().insert(known);
         }
     }

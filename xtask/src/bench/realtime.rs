@@ -100,15 +100,15 @@ fn fixed_work_times(median: f64, samples: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Median, 99.9th percentile and maximum of per-step times [µs].
+/// Median, 99.9th percentile and maximum of per-step values (times [s], counts).
 struct Spread {
     median: f64,
     p999: f64,
     max: f64,
 }
 
-fn spread(times: &[f64]) -> Spread {
-    let mut sorted: Vec<f64> = times.iter().map(|t| t * 1e6).collect();
+fn spread(values: &[f64]) -> Spread {
+    let mut sorted = values.to_vec();
     sorted.sort_by(f64::total_cmp);
     let at = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
     Spread { median: at(0.5), p999: at(0.999), max: at(1.0) }
@@ -173,28 +173,23 @@ pub fn bench(args: &[String]) -> Result<(), String> {
         "| mode | median [us] | p99.9 [us] | max [us] | max / median | max / 1 ms step | right-hand sides a step: median, max | allocations after initialisation |"
     );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    // Times in seconds, printed in microseconds.
     let row = |label: &str, s: &Spread, work: String, allocations: String| {
         println!(
             "| {label} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} % | {work} | {allocations} |",
-            s.median,
-            s.p999,
-            s.max,
+            s.median * 1e6,
+            s.p999 * 1e6,
+            s.max * 1e6,
             s.max / s.median,
-            s.max / (DT * 1e6) * 100.0
+            s.max / DT * 100.0
         );
     };
     for (i, (label, fixed_step)) in modes.iter().enumerate() {
         let allocated = cycle(&in_process, *fixed_step, true)?.allocations;
         let work = spread(&rhs[i]);
-        // spread() reads values in millionths: the counts come back whole.
-        row(
-            label,
-            &spread(&times[i]),
-            format!("{:.0}, {:.0}", work.median * 1e-6, work.max * 1e-6),
-            allocated.to_string(),
-        );
+        row(label, &spread(&times[i]), format!("{:.0}, {:.0}", work.median, work.max), allocated.to_string());
     }
-    let median = spread(&times[0]).median * 1e-6;
+    let median = spread(&times[0]).median;
     let fixed_work = fixed_work_times(median, times[0].len());
     row("the same fixed work every time (the machine's own spread)", &spread(&fixed_work), "-".into(), "-".into());
     // Every run of the cycle does the same work step by step (the FMU is
