@@ -10,8 +10,14 @@ use std::sync::LazyLock;
 
 pub use clunk_fmi2::variables::{Access, Causality, Dependencies, VarType, Variability, Variable, VariableTable};
 
+use super::model_exchange::WHEEL_SPEED;
 use super::{Derived, DrivelineFmu, ENGINE_TORQUE, ROAD_DRAG};
-use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
+use crate::model::driveline::N_STATES;
+use crate::model::layout::{
+    BODY_NAMES, CLUTCH, DIFFERENTIAL, DRIVE_SHAFT, ELEMENT_COORDINATES, ELEMENTS, ENGINE, ENGINE_TORQUE_BODY,
+    FINAL_DRIVE, GEAR3, INPUT_SPLINE, Kind, LASH_ELEMENTS, LASH_NAMES, LASH_NOUNS, N_ELEMENTS, N_LASHES, OUTPUT_SHAFT,
+    ROAD_DRAG_BODY, SHAFT_NAMES, WHEELS, kind,
+};
 use crate::model::params::{ContactModel, DampingModel, Method, ParameterSet, Params};
 use crate::simulation::Observation;
 
@@ -55,7 +61,7 @@ macro_rules! real_out {
                 let _ = &$p;
                 $e
             }),
-            dependencies: Dependencies::On(STATES),
+            dependencies: Dependencies::OnStatesAnd(&[]),
             initial_dependencies: Dependencies::OnParametersAnd(INPUTS),
             derivative_of: None,
         }
@@ -74,7 +80,7 @@ macro_rules! int_out {
             max: $max,
             description: $desc,
             access: Access::IntOutput(|$o: &Observation| $e),
-            dependencies: Dependencies::On(STATES),
+            dependencies: Dependencies::OnStatesAnd(&[]),
             initial_dependencies: Dependencies::OnParametersAnd(INPUTS),
             derivative_of: None,
         }
@@ -103,66 +109,21 @@ macro_rules! calculated {
     };
 }
 
-/// The continuous states of Model Exchange, in relative coordinates
-/// (src/fmu/model_exchange.rs): the six element deflections, their six rates,
-/// then the wheel speed.
-pub const STATES: &[&str] = &STATE_NAMES;
-const STATE_NAMES: [&str; 13] = [
-    "clutch.deflection",
-    "lash.inputSpline.displacement",
-    "lash.gear3.displacement",
-    "outputShaft.deflection",
-    "lash.finalDrive.displacement",
-    "lash.driveShaft.displacement",
-    "der(clutch.deflection)",
-    "der(lash.inputSpline.displacement)",
-    "der(lash.gear3.displacement)",
-    "der(outputShaft.deflection)",
-    "der(lash.finalDrive.displacement)",
-    "der(lash.driveShaft.displacement)",
-    "speed.wheels",
-];
-/// Their derivatives, in the same order.
-pub const DERIVATIVES: &[&str] = &[
-    "der(clutch.deflection)",
-    "der(lash.inputSpline.displacement)",
-    "der(lash.gear3.displacement)",
-    "der(outputShaft.deflection)",
-    "der(lash.finalDrive.displacement)",
-    "der(lash.driveShaft.displacement)",
-    "der(clutch.deflection,2)",
-    "der(lash.inputSpline.displacement,2)",
-    "der(lash.gear3.displacement,2)",
-    "der(outputShaft.deflection,2)",
-    "der(lash.finalDrive.displacement,2)",
-    "der(lash.driveShaft.displacement,2)",
-    "der(speed.wheels)",
-];
+/// The inputs by name, as the table declares them below.
+const ENGINE_TORQUE_INPUT: &str = "engineTorque";
+const ROAD_DRAG_INPUT: &str = "roadDragTorque";
 
-/// The states and one input.
-const fn states_and(input: &'static str) -> [&'static str; 14] {
-    let mut all = [input; 14];
-    let mut i = 0;
-    while i < STATE_NAMES.len() {
-        all[i] = STATE_NAMES[i];
-        i += 1;
-    }
-    all
-}
-
-/// What depends directly on an input besides the states: the engine torque
-/// acts on the engine and, through the clutch friction while it sticks, on the
-/// hub; the extra road drag acts on the wheels.
-const STATES_AND_ENGINE_TORQUE: &[&str] = &states_and("engineTorque");
-const STATES_AND_ROAD_DRAG: &[&str] = &states_and("roadDragTorque");
+/// What depends directly on an input besides the states (see `acting_inputs`).
+const STATES_AND_ENGINE_TORQUE: Dependencies = Dependencies::OnStatesAnd(&[ENGINE_TORQUE_INPUT]);
+const STATES_AND_ROAD_DRAG: Dependencies = Dependencies::OnStatesAnd(&[ROAD_DRAG_INPUT]);
 /// Counters and metrics accumulate over the run: no direct dependency.
-const ACCUMULATED: &[&str] = &[];
+const ACCUMULATED: Dependencies = Dependencies::On(&[]);
 
 /// `v` with its direct dependencies stated. What accumulates over the run
 /// (no direct dependency) starts from zero: no initial dependency either.
-const fn depends_on(mut v: V, on: &'static [&'static str]) -> V {
-    v.dependencies = Dependencies::On(on);
-    if on.is_empty() {
+const fn depends_on(mut v: V, on: Dependencies) -> V {
+    v.dependencies = on;
+    if let Dependencies::On(&[]) = on {
         v.initial_dependencies = Dependencies::On(&[]);
     }
     v
@@ -177,7 +138,7 @@ const fn at_start(mut v: V, on: Dependencies) -> V {
 /// The knowns of the quasi-static start (`Simulation::new`): the inputs at
 /// the start time, through every element law, inertia, drag and the road
 /// load, with every parameter (`Dependencies::OnParametersAnd`).
-const INPUTS: &[&str] = &["engineTorque", "roadDragTorque"];
+const INPUTS: &[&str] = &[ENGINE_TORQUE_INPUT, ROAD_DRAG_INPUT];
 /// The start moves the bodies rigidly at `init.engineSpeed`, each at its
 /// speed through the ratios: the speeds, and the rates of the deflections
 /// between them, depend on these alone (`parameterSet` may replace them).
@@ -192,25 +153,7 @@ const RIGID_START: Dependencies = Dependencies::On(&[
 ]);
 /// Loads from the start's speeds (drags) or the road alone.
 const PARAMETERS_ONLY: Dependencies = Dependencies::OnParametersAnd(&[]);
-const ROAD: Dependencies = Dependencies::OnParametersAnd(&["roadDragTorque"]);
-
-/// `v` as a local variable: not one of the outputs.
-const fn local(mut v: V) -> V {
-    v.causality = Causality::Local;
-    v
-}
-
-/// `v` as the derivative of the rate state `state`, moving with `on`.
-const fn rate_derivative(v: V, state: &'static str, on: &'static [&'static str]) -> V {
-    derivative(depends_on(v, on), state)
-}
-
-/// `v` as the derivative of the continuous state `state`.
-const fn derivative(mut v: V, state: &'static str) -> V {
-    v.causality = Causality::Local;
-    v.derivative_of = Some(state);
-    v
-}
+const ROAD: Dependencies = Dependencies::OnParametersAnd(&[ROAD_DRAG_INPUT]);
 
 const POS: Option<f64> = Some(0.0);
 
@@ -219,7 +162,7 @@ fn overall_ratio(p: &Params) -> f64 {
     p.ratio_gear3() * p.ratio_final_drive()
 }
 
-pub static VARIABLES: &[V] = &[
+static LISTED: &[V] = &[
     V::time(),
     // --- inputs ---------------------------------------------------------------
     V {
@@ -250,30 +193,14 @@ pub static VARIABLES: &[V] = &[
         initial_dependencies: Dependencies::Unstated,
         derivative_of: None,
     },
-    // --- outputs: speeds -------------------------------------------------------
-    at_start(real_out!(10, "speed.engine", "rad/s", "Engine + flywheel speed", |o, p| o.speed[0]), RIGID_START),
-    at_start(real_out!(11, "speed.clutchHub", "rad/s", "Clutch hub speed", |o, p| o.speed[1]), RIGID_START),
-    at_start(real_out!(12, "speed.inputShaft", "rad/s", "Input shaft speed", |o, p| o.speed[2]), RIGID_START),
     at_start(
-        real_out!(13, "speed.outputShaftA", "rad/s", "Output shaft speed at the 3rd-gear wheel", |o, p| o.speed[3]),
-        RIGID_START,
-    ),
-    at_start(
-        real_out!(14, "speed.outputShaftB", "rad/s", "Output shaft speed at the final-drive pinion", |o, p| o.speed[4]),
-        RIGID_START,
-    ),
-    at_start(
-        real_out!(15, "speed.differential", "rad/s", "Differential (final-drive wheel) speed", |o, p| o.speed[5]),
-        RIGID_START,
-    ),
-    at_start(real_out!(16, "speed.wheels", "rad/s", "Wheel speed", |o, p| o.speed[6]), RIGID_START),
-    at_start(
-        real_out!(17, "speed.engine_rpm", "rpm", "Engine speed in revolutions per minute", |o, p| o.speed[0] * 30.0
+        real_out!(17, "speed.engine_rpm", "rpm", "Engine speed in revolutions per minute", |o, p| o.speed[ENGINE]
+            * 30.0
             / std::f64::consts::PI),
         RIGID_START,
     ),
     at_start(
-        real_out!(18, "vehicleSpeed", "m/s", "Vehicle speed (wheel speed times tyre radius)", |o, p| o.speed[6]
+        real_out!(18, "vehicleSpeed", "m/s", "Vehicle speed (wheel speed times tyre radius)", |o, p| o.speed[WHEELS]
             * p.tyre_radius),
         RIGID_START,
     ),
@@ -283,7 +210,7 @@ pub static VARIABLES: &[V] = &[
             "speedReferred.differential",
             "rad/s",
             "Differential speed referred to the engine, alpha_G alpha_D w_DF",
-            |o, p| o.speed[5] * overall_ratio(p)
+            |o, p| o.speed[DIFFERENTIAL] * overall_ratio(p)
         ),
         RIGID_START,
     ),
@@ -302,7 +229,7 @@ pub static VARIABLES: &[V] = &[
         Dependencies::On(&["engineTorque"]),
     ),
     depends_on(
-        real_out!(31, "torque.clutch", "N.m", "Clutch damper torque T_C = T_S + T_H", |o, p| o.loads.element[0]),
+        real_out!(31, "torque.clutch", "N.m", "Clutch damper torque T_C = T_S + T_H", |o, p| o.loads.element[CLUTCH]),
         STATES_AND_ENGINE_TORQUE,
     ),
     depends_on(
@@ -311,16 +238,19 @@ pub static VARIABLES: &[V] = &[
             .clutch_friction),
         STATES_AND_ENGINE_TORQUE,
     ),
-    real_out!(33, "torque.inputSpline", "N.m", "Input hub-spline torque T_IS", |o, p| o.loads.element[1]),
-    real_out!(34, "force.gear3", "N", "3rd-gear mesh force F_G along the line of action", |o, p| o.loads.element[2]),
-    real_out!(35, "torque.outputShaft", "N.m", "Output shaft torque T_OS", |o, p| o.loads.element[3]),
-    real_out!(36, "force.finalDrive", "N", "Final-drive mesh force F_D", |o, p| o.loads.element[4]),
+    real_out!(33, "torque.inputSpline", "N.m", "Input hub-spline torque T_IS", |o, p| o.loads.element
+        [LASH_ELEMENTS[INPUT_SPLINE]]),
+    real_out!(34, "force.gear3", "N", "3rd-gear mesh force F_G along the line of action", |o, p| o.loads.element
+        [LASH_ELEMENTS[GEAR3]]),
+    real_out!(35, "torque.outputShaft", "N.m", "Output shaft torque T_OS", |o, p| o.loads.element[OUTPUT_SHAFT]),
+    real_out!(36, "force.finalDrive", "N", "Final-drive mesh force F_D", |o, p| o.loads.element
+        [LASH_ELEMENTS[FINAL_DRIVE]]),
     real_out!(37, "torque.finalDrive", "N.m", "Final-drive torque on the differential R_DF F_D", |o, p| o
         .loads
-        .element[4]
+        .element[LASH_ELEMENTS[FINAL_DRIVE]]
         * p.final_drive_radius_wheel),
     real_out!(38, "torque.driveShaft", "N.m", "Drive-shaft (spline + half-shafts) torque T_DS", |o, p| o.loads.element
-        [5]),
+        [LASH_ELEMENTS[DRIVE_SHAFT]]),
     at_start(
         real_out!(39, "drag.inputShaft", "N.m", "Transaxle drag on the input shaft T_D1", |o, p| o.loads.drag[0]),
         PARAMETERS_ONLY,
@@ -354,232 +284,20 @@ pub static VARIABLES: &[V] = &[
         ROAD,
     ),
     depends_on(
-        real_out!(50, "accel.engine", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[0]),
+        real_out!(50, "accel.engine", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[ENGINE]),
         STATES_AND_ENGINE_TORQUE,
     ),
-    real_out!(51, "accel.differential", "rad/s2", "Differential angular acceleration", |o, p| o.loads.accel[5]),
+    real_out!(51, "accel.differential", "rad/s2", "Differential angular acceleration", |o, p| o.loads.accel
+        [DIFFERENTIAL]),
     // --- outputs: deflections ----------------------------------------------------
-    real_out!(60, "clutch.deflection", "rad", "Clutch damper deflection theta_EF - theta_C", |o, p| o
-        .clutch_deflection),
-    real_out!(
-        61,
-        "lash.inputSpline.displacement",
-        "rad",
-        "Relative displacement across the hub spline theta_C - theta_IS",
-        |o, p| o.lash_displacement[INPUT_SPLINE]
-    ),
-    real_out!(
-        62,
-        "lash.gear3.displacement",
-        "m",
-        "Relative displacement across the 3rd gear R_3I theta_IS - R_3O theta_OSa",
-        |o, p| o.lash_displacement[GEAR3]
-    ),
-    real_out!(
-        63,
-        "lash.finalDrive.displacement",
-        "m",
-        "Relative displacement across the final drive R_FD theta_OSb - R_DF theta_DF",
-        |o, p| o.lash_displacement[FINAL_DRIVE]
-    ),
-    real_out!(
-        64,
-        "lash.driveShaft.displacement",
-        "rad",
-        "Relative displacement across the drive shaft theta_DF - theta_WV",
-        |o, p| o.lash_displacement[DRIVE_SHAFT]
-    ),
     real_out!(
         65,
         "displacement.inputShaftToDifferential",
         "rad",
         "theta_IS - alpha_G alpha_D theta_DF (paper Figure 7e), from the deflections in between",
-        |o, p| o.lash_displacement[GEAR3] / p.gear3_radius_input
+        |o, p| o.deflection[LASH_ELEMENTS[GEAR3]] / p.gear3_radius_input
             + p.ratio_gear3()
-                * (o.output_shaft_deflection + o.lash_displacement[FINAL_DRIVE] / p.final_drive_radius_pinion)
-    ),
-    real_out!(66, "outputShaft.deflection", "rad", "Output shaft twist theta_OSa - theta_OSb", |o, p| o
-        .output_shaft_deflection),
-    // --- derivatives of the continuous states (Model Exchange) ----------------------
-    at_start(
-        derivative(
-            depends_on(
-                real_out!(80, "der(clutch.deflection)", "rad/s", "Rate of the clutch damper deflection", |o, p| o
-                    .loads
-                    .rates[0]),
-                &["der(clutch.deflection)"],
-            ),
-            "clutch.deflection",
-        ),
-        RIGID_START,
-    ),
-    at_start(
-        derivative(
-            depends_on(
-                real_out!(
-                    81,
-                    "der(lash.inputSpline.displacement)",
-                    "rad/s",
-                    "Rate of the hub-spline displacement",
-                    |o, p| o.loads.rates[1]
-                ),
-                &["der(lash.inputSpline.displacement)"],
-            ),
-            "lash.inputSpline.displacement",
-        ),
-        RIGID_START,
-    ),
-    at_start(
-        derivative(
-            depends_on(
-                real_out!(
-                    82,
-                    "der(lash.gear3.displacement)",
-                    "m/s",
-                    "Rate of the 3rd-gear mesh displacement",
-                    |o, p| o.loads.rates[2]
-                ),
-                &["der(lash.gear3.displacement)"],
-            ),
-            "lash.gear3.displacement",
-        ),
-        RIGID_START,
-    ),
-    at_start(
-        derivative(
-            depends_on(
-                real_out!(83, "der(outputShaft.deflection)", "rad/s", "Rate of the output shaft twist", |o, p| o
-                    .loads
-                    .rates[3]),
-                &["der(outputShaft.deflection)"],
-            ),
-            "outputShaft.deflection",
-        ),
-        RIGID_START,
-    ),
-    at_start(
-        derivative(
-            depends_on(
-                real_out!(
-                    84,
-                    "der(lash.finalDrive.displacement)",
-                    "m/s",
-                    "Rate of the final-drive mesh displacement",
-                    |o, p| o.loads.rates[4]
-                ),
-                &["der(lash.finalDrive.displacement)"],
-            ),
-            "lash.finalDrive.displacement",
-        ),
-        RIGID_START,
-    ),
-    at_start(
-        derivative(
-            depends_on(
-                real_out!(
-                    85,
-                    "der(lash.driveShaft.displacement)",
-                    "rad/s",
-                    "Rate of the drive-shaft displacement",
-                    |o, p| o.loads.rates[5]
-                ),
-                &["der(lash.driveShaft.displacement)"],
-            ),
-            "lash.driveShaft.displacement",
-        ),
-        RIGID_START,
-    ),
-    local(depends_on(
-        real_out!(86, "der(speed.engine)", "rad/s2", "Engine + flywheel angular acceleration", |o, p| o.loads.accel[0]),
-        STATES_AND_ENGINE_TORQUE,
-    )),
-    local(depends_on(
-        real_out!(87, "der(speed.clutchHub)", "rad/s2", "Clutch hub angular acceleration", |o, p| o.loads.accel[1]),
-        STATES_AND_ENGINE_TORQUE,
-    )),
-    local(real_out!(88, "der(speed.inputShaft)", "rad/s2", "Input shaft angular acceleration", |o, p| o.loads.accel[2])),
-    local(real_out!(
-        89,
-        "der(speed.outputShaftA)",
-        "rad/s2",
-        "Output shaft (3rd-gear part) angular acceleration",
-        |o, p| o.loads.accel[3]
-    )),
-    local(real_out!(
-        90,
-        "der(speed.outputShaftB)",
-        "rad/s2",
-        "Output shaft (pinion part) angular acceleration",
-        |o, p| o.loads.accel[4]
-    )),
-    local(real_out!(91, "der(speed.differential)", "rad/s2", "Differential angular acceleration", |o, p| o
-        .loads
-        .accel[5])),
-    derivative(
-        depends_on(
-            real_out!(92, "der(speed.wheels)", "rad/s2", "Wheels + vehicle angular acceleration", |o, p| o.loads.accel
-                [6]),
-            STATES_AND_ROAD_DRAG,
-        ),
-        "speed.wheels",
-    ),
-    // Second derivatives of the deflections: the derivatives of the rate states
-    // (the engine torque reaches the engine and hub, the road drag the wheels).
-    rate_derivative(
-        real_out!(93, "der(clutch.deflection,2)", "rad/s2", "Rate of the clutch damper deflection's rate", |o, p| o
-            .rate_derivatives[0]),
-        "der(clutch.deflection)",
-        STATES_AND_ENGINE_TORQUE,
-    ),
-    rate_derivative(
-        real_out!(
-            94,
-            "der(lash.inputSpline.displacement,2)",
-            "rad/s2",
-            "Rate of the hub-spline displacement's rate",
-            |o, p| o.rate_derivatives[1]
-        ),
-        "der(lash.inputSpline.displacement)",
-        STATES_AND_ENGINE_TORQUE,
-    ),
-    rate_derivative(
-        real_out!(
-            95,
-            "der(lash.gear3.displacement,2)",
-            "m/s2",
-            "Rate of the 3rd-gear mesh displacement's rate",
-            |o, p| o.rate_derivatives[2]
-        ),
-        "der(lash.gear3.displacement)",
-        STATES,
-    ),
-    rate_derivative(
-        real_out!(96, "der(outputShaft.deflection,2)", "rad/s2", "Rate of the output shaft twist's rate", |o, p| o
-            .rate_derivatives[3]),
-        "der(outputShaft.deflection)",
-        STATES,
-    ),
-    rate_derivative(
-        real_out!(
-            97,
-            "der(lash.finalDrive.displacement,2)",
-            "m/s2",
-            "Rate of the final-drive mesh displacement's rate",
-            |o, p| o.rate_derivatives[4]
-        ),
-        "der(lash.finalDrive.displacement)",
-        STATES,
-    ),
-    rate_derivative(
-        real_out!(
-            98,
-            "der(lash.driveShaft.displacement,2)",
-            "rad/s2",
-            "Rate of the drive-shaft displacement's rate",
-            |o, p| o.rate_derivatives[5]
-        ),
-        "der(lash.driveShaft.displacement)",
-        STATES_AND_ROAD_DRAG,
+                * (o.deflection[OUTPUT_SHAFT] + o.deflection[LASH_ELEMENTS[FINAL_DRIVE]] / p.final_drive_radius_pinion)
     ),
     // --- outputs: clunk metrics (definitions in crate::metrics) ---------------------
     depends_on(
@@ -629,83 +347,6 @@ pub static VARIABLES: &[V] = &[
             .impacts())),
         ACCUMULATED,
     ),
-    // --- integer outputs -----------------------------------------------------------
-    int_out!(
-        110,
-        "lash.inputSpline.contact",
-        Some(-1.0),
-        Some(1.0),
-        "Hub-spline contact: -1 coast flank, 0 free, +1 drive flank",
-        |o| o.contact[INPUT_SPLINE].as_i32()
-    ),
-    int_out!(
-        111,
-        "lash.gear3.contact",
-        Some(-1.0),
-        Some(1.0),
-        "3rd-gear contact: -1 coast flank, 0 free, +1 drive flank",
-        |o| o.contact[GEAR3].as_i32()
-    ),
-    int_out!(
-        112,
-        "lash.finalDrive.contact",
-        Some(-1.0),
-        Some(1.0),
-        "Final-drive contact: -1 coast flank, 0 free, +1 drive flank",
-        |o| o.contact[FINAL_DRIVE].as_i32()
-    ),
-    int_out!(
-        113,
-        "lash.driveShaft.contact",
-        Some(-1.0),
-        Some(1.0),
-        "Drive-shaft spline contact: -1 coast flank, 0 free, +1 drive flank",
-        |o| o.contact[DRIVE_SHAFT].as_i32()
-    ),
-    depends_on(
-        int_out!(
-            120,
-            "lash.inputSpline.impacts",
-            Some(0.0),
-            None,
-            "Contact closings (impacts) across the hub spline since the start",
-            |o| sat(o.impacts.count[INPUT_SPLINE])
-        ),
-        ACCUMULATED,
-    ),
-    depends_on(
-        int_out!(
-            121,
-            "lash.gear3.impacts",
-            Some(0.0),
-            None,
-            "Contact closings (impacts) in the 3rd gear since the start",
-            |o| sat(o.impacts.count[GEAR3])
-        ),
-        ACCUMULATED,
-    ),
-    depends_on(
-        int_out!(
-            122,
-            "lash.finalDrive.impacts",
-            Some(0.0),
-            None,
-            "Contact closings (impacts) in the final drive since the start",
-            |o| sat(o.impacts.count[FINAL_DRIVE])
-        ),
-        ACCUMULATED,
-    ),
-    depends_on(
-        int_out!(
-            123,
-            "lash.driveShaft.impacts",
-            Some(0.0),
-            None,
-            "Contact closings (impacts) across the drive-shaft spline since the start",
-            |o| sat(o.impacts.count[DRIVE_SHAFT])
-        ),
-        ACCUMULATED,
-    ),
     depends_on(
         int_out!(130, "solver.steps", Some(0.0), None, "Accepted integration steps since the start", |o| sat64(
             o.stats.accepted_steps
@@ -734,7 +375,7 @@ pub static VARIABLES: &[V] = &[
         max: None,
         description: "Clutch damper friction sticking (exact contact model)",
         access: Access::BoolOutput(|o: &Observation| o.clutch_sticking),
-        dependencies: Dependencies::On(STATES),
+        dependencies: Dependencies::OnStatesAnd(&[]),
         // The quasi-static start has the clutch friction sticking, whatever the knowns.
         initial_dependencies: Dependencies::On(&[]),
         derivative_of: None,
@@ -1335,6 +976,232 @@ pub static VARIABLES: &[V] = &[
     },
 ];
 
+// --- what the layout generates: per body, per element, per lash ----------------------
+// Names and texts are made once, when the table is first read, and live as long
+// as the process (the FMI layer holds `&'static str`s).
+
+fn leak(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next().map_or_else(String::new, |first| first.to_uppercase().chain(c).collect())
+}
+
+/// The variable name of element `e`'s coordinate, a continuous state.
+fn coordinate_name(e: usize) -> String {
+    match kind(e) {
+        Kind::Clutch => "clutch.deflection".into(),
+        Kind::Shaft(s) => format!("{}.deflection", SHAFT_NAMES[s]),
+        Kind::Lash(l) => format!("lash.{}.displacement", LASH_NAMES[l]),
+    }
+}
+
+fn speed_name(b: usize) -> String {
+    format!("speed.{}", BODY_NAMES[b].name)
+}
+
+/// Unit of the `order`-th time derivative of element `e`'s coordinate: along
+/// the line of action at a gear mesh, an angle otherwise.
+fn coordinate_unit(e: usize, order: usize) -> &'static str {
+    let units = if ELEMENTS[e].mesh { ["m", "m/s", "m/s2"] } else { ["rad", "rad/s", "rad/s2"] };
+    units[order]
+}
+
+/// The inputs that move what acts on these bodies directly, besides the
+/// states: the engine torque acts on its body and, through the clutch's
+/// friction while it sticks, on the body the clutch drives; the road drag on
+/// the wheels.
+fn acting_inputs(bodies: &[usize]) -> Dependencies {
+    let mut inputs = Vec::new();
+    if bodies.iter().any(|&b| b == ENGINE_TORQUE_BODY || b == ELEMENTS[CLUTCH].driven) {
+        inputs.push(ENGINE_TORQUE_INPUT);
+    }
+    if bodies.contains(&ROAD_DRAG_BODY) {
+        inputs.push(ROAD_DRAG_INPUT);
+    }
+    Dependencies::OnStatesAnd(inputs.leak())
+}
+
+/// The continuous states of Model Exchange, in relative coordinates
+/// (src/fmu/model_exchange.rs): each element's coordinate, then their rates,
+/// then the wheel speed.
+pub static STATES: LazyLock<Vec<&'static str>> = LazyLock::new(|| {
+    let coordinates = (0..N_ELEMENTS).map(coordinate_name);
+    let rates = (0..N_ELEMENTS).map(|e| format!("der({})", coordinate_name(e)));
+    let states: Vec<_> = coordinates.chain(rates).chain([speed_name(WHEELS)]).map(leak).collect();
+    assert_eq!((states.len(), WHEEL_SPEED), (N_STATES, 2 * N_ELEMENTS), "the states as Model Exchange orders them");
+    states
+});
+
+/// Their derivatives, in the same order: a rate state's is `der(<coordinate>,2)`.
+pub static DERIVATIVES: LazyLock<Vec<&'static str>> = LazyLock::new(|| {
+    let rates = (0..N_ELEMENTS).map(|e| format!("der({})", coordinate_name(e)));
+    let second = (0..N_ELEMENTS).map(|e| format!("der({},2)", coordinate_name(e)));
+    rates.chain(second).chain([format!("der({})", speed_name(WHEELS))]).map(leak).collect()
+});
+
+/// A continuous output read from entry `index` of an observed array.
+fn real_output_at(
+    vr: u32,
+    name: String,
+    unit: &'static str,
+    description: String,
+    get: fn(&Observation, &Params, usize) -> f64,
+    index: usize,
+) -> V {
+    V {
+        name: leak(name),
+        vr,
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        unit,
+        min: None,
+        max: None,
+        description: leak(description),
+        access: Access::RealOutputAt { get, index },
+        dependencies: Dependencies::OnStatesAnd(&[]),
+        initial_dependencies: Dependencies::OnParametersAnd(INPUTS),
+        derivative_of: None,
+    }
+}
+
+/// `v` as the derivative of the continuous state `state`, a local variable.
+fn derivative(mut v: V, state: String) -> V {
+    v.causality = Causality::Local;
+    v.derivative_of = Some(leak(state));
+    v
+}
+
+/// Speeds 10–16, body accelerations 86–92.
+fn per_body() -> Vec<V> {
+    let mut vars = Vec::new();
+    for (b, body) in BODY_NAMES.iter().enumerate() {
+        let speed = real_output_at(
+            10 + b as u32,
+            speed_name(b),
+            "rad/s",
+            format!("{} speed", capitalised(body.noun)),
+            |o, _, b| o.speed[b],
+            b,
+        );
+        vars.push(at_start(speed, RIGID_START));
+    }
+    for (b, body) in BODY_NAMES.iter().enumerate() {
+        let mut accel = real_output_at(
+            86 + b as u32,
+            format!("der({})", speed_name(b)),
+            "rad/s2",
+            format!("{} angular acceleration", capitalised(body.noun)),
+            |o, _, b| o.loads.accel[b],
+            b,
+        );
+        accel.dependencies = acting_inputs(&[b]);
+        accel.causality = Causality::Local;
+        // Of the speeds, only the wheels' is a state of Model Exchange.
+        vars.push(if b == WHEELS { derivative(accel, speed_name(b)) } else { accel });
+    }
+    vars
+}
+
+/// Value references of the element coordinates, in element order.
+const COORDINATE_VRS: [u32; N_ELEMENTS] = [60, 61, 62, 66, 63, 64];
+
+/// Coordinates 60–66, their rates 80–85 and the rates' rates 93–98.
+fn per_element() -> Vec<V> {
+    let mut vars = Vec::new();
+    for (e, c) in ELEMENT_COORDINATES.iter().enumerate() {
+        let name = coordinate_name(e);
+        let description = format!("{} {}", capitalised(c.noun), c.definition);
+        vars.push(real_output_at(
+            COORDINATE_VRS[e],
+            name,
+            coordinate_unit(e, 0),
+            description,
+            |o, _, e| o.deflection[e],
+            e,
+        ));
+    }
+    for (e, c) in ELEMENT_COORDINATES.iter().enumerate() {
+        let name = format!("der({})", coordinate_name(e));
+        let rate = real_output_at(
+            80 + e as u32,
+            name.clone(),
+            coordinate_unit(e, 1),
+            format!("Rate of the {}", c.noun),
+            |o, _, e| o.loads.rates[e],
+            e,
+        );
+        // A rate is a state of its own: the coordinate's derivative is it alone.
+        let rate = depends_on(rate, Dependencies::On(vec![leak(name)].leak()));
+        vars.push(at_start(derivative(rate, coordinate_name(e)), RIGID_START));
+    }
+    for (e, c) in ELEMENT_COORDINATES.iter().enumerate() {
+        let joint = ELEMENTS[e];
+        let mut second = real_output_at(
+            93 + e as u32,
+            format!("der({},2)", coordinate_name(e)),
+            coordinate_unit(e, 2),
+            format!("Rate of the {}'s rate", c.noun),
+            |o, _, e| o.rate_derivatives[e],
+            e,
+        );
+        second.dependencies = acting_inputs(&[joint.driving, joint.driven]);
+        vars.push(derivative(second, format!("der({})", coordinate_name(e))));
+    }
+    vars
+}
+
+/// Contact states 110–113 and impact counts 120–123.
+fn per_lash() -> Vec<V> {
+    let int_output = |vr: u32, name: String, min: f64, max: Option<f64>, description: String, get, l| V {
+        name: leak(name),
+        vr,
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        unit: "",
+        min: Some(min),
+        max,
+        description: leak(description),
+        access: Access::IntOutputAt { get, index: l },
+        dependencies: Dependencies::OnStatesAnd(&[]),
+        initial_dependencies: Dependencies::OnParametersAnd(INPUTS),
+        derivative_of: None,
+    };
+    let contacts = (0..N_LASHES).map(|l| {
+        int_output(
+            110 + l as u32,
+            format!("lash.{}.contact", LASH_NAMES[l]),
+            -1.0,
+            Some(1.0),
+            format!("Contact across the {}: -1 coast flank, 0 free, +1 drive flank", LASH_NOUNS[l]),
+            |o: &Observation, l| o.contact[l].as_i32(),
+            l,
+        )
+    });
+    let impacts = (0..N_LASHES).map(|l| {
+        let v = int_output(
+            120 + l as u32,
+            format!("lash.{}.impacts", LASH_NAMES[l]),
+            0.0,
+            None,
+            format!("Contact closings (impacts) across the {} since the start", LASH_NOUNS[l]),
+            |o: &Observation, l| sat(o.impacts.count[l]),
+            l,
+        );
+        depends_on(v, ACCUMULATED)
+    });
+    contacts.chain(impacts).collect()
+}
+
+/// The whole table: time and the inputs first, then what the layout
+/// generates, then the rest as listed (outputs, then parameters).
+pub static VARIABLES: LazyLock<Vec<V>> = LazyLock::new(|| {
+    let (head, rest) = LISTED.split_at(1 + INPUTS.len());
+    [head.to_vec(), per_body(), per_element(), per_lash(), rest.to_vec()].concat()
+});
+
 fn sat(v: u32) -> i32 {
     i32::try_from(v).unwrap_or(i32::MAX)
 }
@@ -1343,7 +1210,7 @@ fn sat64(v: u64) -> i32 {
     i32::try_from(v).unwrap_or(i32::MAX)
 }
 
-pub static TABLE: LazyLock<VariableTable<DrivelineFmu>> = LazyLock::new(|| VariableTable::new(VARIABLES));
+pub static TABLE: LazyLock<VariableTable<DrivelineFmu>> = LazyLock::new(|| VariableTable::new(&VARIABLES));
 
 #[cfg(test)]
 mod tests {
@@ -1358,10 +1225,18 @@ mod tests {
     }
 
     #[test]
+    fn every_elastic_mode_has_its_frequency() {
+        use crate::model::layout::N_ELASTIC_MODES;
+        let listed: Vec<&str> = VARIABLES.iter().filter(|v| v.name.starts_with("modal.f")).map(|v| v.name).collect();
+        let expected: Vec<String> = (1..=N_ELASTIC_MODES).map(|m| format!("modal.f{m}")).collect();
+        assert_eq!(listed, expected);
+    }
+
+    #[test]
     fn the_table_indexes_with_unique_names_and_value_references() {
         // VariableTable::new stops on a duplicate name or reference.
         assert_eq!(TABLE.variables.len(), VARIABLES.len());
-        for v in VARIABLES {
+        for v in VARIABLES.iter() {
             assert_eq!(TABLE.find(v.vr).map(|w| w.name), Some(v.name));
         }
     }
@@ -1369,7 +1244,7 @@ mod tests {
     #[test]
     fn defaults_lie_in_their_ranges() {
         let p = Params::default();
-        for v in VARIABLES {
+        for v in VARIABLES.iter() {
             let value = match v.access {
                 Access::RealParam { get, .. } => get(&p),
                 Access::IntParam { get, .. } => f64::from(get(&p)),
@@ -1400,7 +1275,7 @@ mod tests {
 
     #[test]
     fn every_real_parameter_setter_writes_what_its_getter_reads() {
-        for v in VARIABLES {
+        for v in VARIABLES.iter() {
             if let Access::RealParam { get, set } = v.access {
                 let mut p = Params::default();
                 let x = get(&p) * 0.5 + 0.123;
@@ -1408,7 +1283,7 @@ mod tests {
                 assert_eq!(get(&p), x, "{}", v.name);
                 // ...and nothing else: every other parameter keeps its default
                 let d = Params::default();
-                for w in VARIABLES {
+                for w in VARIABLES.iter() {
                     if let Access::RealParam { get: g2, .. } = w.access
                         && w.name != v.name
                     {

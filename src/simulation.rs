@@ -6,7 +6,9 @@ use crate::metrics::ClunkMetrics;
 use crate::model::driveline::FINAL_DRIVE;
 use crate::model::driveline::{Friction, N_STATES, SPEED};
 use crate::model::lash::Contact;
-use crate::model::layout::{CLUTCH, DIFFERENTIAL, N_BODIES, N_ELEMENTS, N_LASHES, OUTPUT_SHAFT};
+use crate::model::layout::{
+    CLUTCH, DIFFERENTIAL, DRAG_BODIES, ELEMENTS, ENGINE_TORQUE_BODY, N_BODIES, N_ELEMENTS, N_LASHES, ROAD_DRAG_BODY,
+};
 use crate::model::params::DampingModel;
 use crate::model::{ContactModel, Driveline, Inputs, Loads, Modes, Params};
 use crate::solver::{HybridSystem, Integrator, MAX_EVENTS, Method, SolverError, Stats};
@@ -195,7 +197,7 @@ pub fn stability_step_limit(params: &Params) -> f64 {
     }
     let stiffest_clutch = params.clutch_k11.max(params.clutch_k12).max(params.clutch_k21).max(params.clutch_k22);
     let stiffest = Params { clutch_k21: stiffest_clutch, ..params.clone() };
-    let omega_max = crate::linear::modes(&stiffest).omega[6];
+    let omega_max = crate::linear::modes(&stiffest).omega[N_BODIES - 1];
     let method = params.solver_method;
     let (zeta, extra) = (params.damping_ratio, params.contact_damping_ratio);
     let radius = if extra > 0.0 {
@@ -232,11 +234,11 @@ pub struct Observation {
     pub loads: Loads,
     /// Rates of the deflection rates `loads.rates` [rad/s², or m/s² at a mesh].
     pub rate_derivatives: [f64; N_ELEMENTS],
-    /// Relative displacement across each lash (IS, G, D, DS) and its contact.
-    pub lash_displacement: [f64; N_LASHES],
+    /// Deflection of each element (rad, or m at a mesh): across a lash, the
+    /// relative displacement.
+    pub deflection: [f64; N_ELEMENTS],
+    /// Contact of each lash (IS, G, D, DS).
     pub contact: [Contact; N_LASHES],
-    pub clutch_deflection: f64,
-    pub output_shaft_deflection: f64,
     pub clutch_sticking: bool,
     pub impacts: ImpactCounts,
     pub metrics: ClunkMetrics,
@@ -354,10 +356,8 @@ impl Simulation {
             speed: std::array::from_fn(|i| y[SPEED + i]),
             rate_derivatives: d.deflection_rates(&loads.accel),
             loads,
-            lash_displacement: std::array::from_fn(|l| d.lash_displacement(y, l)),
+            deflection: std::array::from_fn(|e| y[e]),
             contact: d.contacts(y, &self.plant.modes),
-            clutch_deflection: y[CLUTCH],
-            output_shaft_deflection: y[OUTPUT_SHAFT],
             clutch_sticking: self.plant.modes.friction == Friction::Stick,
             impacts: self.plant.impacts,
             metrics: self.plant.metrics,
@@ -377,12 +377,12 @@ impl Simulation {
     pub fn net_power(&self) -> f64 {
         let o = self.observe();
         let w = o.speed;
-        o.loads.engine_torque * w[0]
-            - o.loads.drag[0] * w[2]
-            - o.loads.drag[1] * w[4]
-            - o.loads.drag[2] * w[5]
-            - o.loads.road * w[6]
-            - o.loads.clutch_friction * (w[0] - w[1])
+        let clutch = ELEMENTS[CLUTCH];
+        let drag: f64 = DRAG_BODIES.iter().zip(o.loads.drag).map(|(&b, d)| d * w[b]).sum();
+        o.loads.engine_torque * w[ENGINE_TORQUE_BODY]
+            - drag
+            - o.loads.road * w[ROAD_DRAG_BODY]
+            - o.loads.clutch_friction * (w[clutch.driving] - w[clutch.driven])
             - self.plant.driveline.damping_power(self.state(), &self.plant.modes)
     }
 

@@ -23,7 +23,7 @@ fn every_scalar_variable_matches_the_table() {
     let declared: Vec<_> = root.descendants().filter(|n| n.has_tag_name("ScalarVariable")).collect();
     assert_eq!(declared.len(), VARIABLES.len());
     let defaults = Params::default();
-    for (sv, v) in declared.iter().zip(VARIABLES) {
+    for (sv, v) in declared.iter().zip(VARIABLES.iter()) {
         assert_eq!(sv.attribute("name"), Some(v.name));
         assert_eq!(sv.attribute("valueReference").and_then(|r| r.parse::<u32>().ok()), Some(v.vr), "{}", v.name);
         let typed = sv.children().find(|n| n.is_element()).expect("a type element");
@@ -83,7 +83,7 @@ fn every_scalar_variable_matches_the_table() {
     // Model Exchange: each derivative names its state, in the order of the state vector.
     let derivatives = unknowns("Derivatives");
     assert_eq!(derivatives.len(), STATES.len());
-    for ((index, state), der) in derivatives.iter().zip(STATES).zip(DERIVATIVES) {
+    for ((index, state), der) in derivatives.iter().zip(STATES.iter()).zip(DERIVATIVES.iter()) {
         let v = index_of[index];
         assert_eq!((v.name, v.derivative_of), (*der, Some(*state)));
         let sv = declared[index - 1];

@@ -22,7 +22,9 @@ fn var(name: &str) -> &'static V {
 
 fn declared(name: &str) -> BTreeSet<&'static str> {
     match var(name).dependencies {
-        Dependencies::On(names) => names.iter().copied().collect(),
+        deps @ (Dependencies::On(_) | Dependencies::OnStatesAnd(_)) => {
+            deps.names(&driveline_clunk::fmu::variables::TABLE).expect("stated").into_iter().collect()
+        }
         Dependencies::Unstated | Dependencies::OnParametersAnd(_) => panic!("{name} states no dependencies"),
     }
 }
@@ -273,7 +275,7 @@ fn read(c: fmi2Component, v: &V) -> f64 {
 fn perturbations() -> Vec<(&'static str, Known)> {
     let defaults = driveline_clunk::model::Params::default();
     let mut out = vec![("time", Known::StartTime(0.25))];
-    for v in VARIABLES {
+    for v in VARIABLES.iter() {
         let known = match v.access {
             Access::Input { start, .. } => {
                 Known::Real(v, start + if v.name == "roadDragTorque" { 5000.0 } else { 100.0 })

@@ -492,6 +492,10 @@ impl<M: Model> Instance<M> {
                     let o = self.observation()?;
                     f(&o, &self.core.params)
                 }
+                Access::RealOutputAt { get, index } => {
+                    let o = self.observation()?;
+                    get(&o, &self.core.params, index)
+                }
                 _ => unreachable!("a Real lookup returns Real variables"),
             };
         }
@@ -505,6 +509,7 @@ impl<M: Model> Instance<M> {
             *out = match v.access {
                 Access::IntParam { get, .. } => get(&self.core.params),
                 Access::IntOutput(f) => f(&self.observation()?),
+                Access::IntOutputAt { get, index } => get(&self.observation()?, index),
                 _ => unreachable!("an Integer lookup returns Integer variables"),
             };
         }

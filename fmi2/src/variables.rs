@@ -57,7 +57,18 @@ pub enum Access<M: Model> {
     /// Computed from the parameters (through the model's cached `Derived`).
     RealCalculated(fn(&M::Derived, &M::Params) -> f64),
     RealOutput(fn(&M::Observation, &M::Params) -> f64),
+    /// Entry `index` of an array the observation holds (one per body, element,
+    /// lash …): one reader serves every entry, so the model's layout can
+    /// generate the variables instead of listing them.
+    RealOutputAt {
+        get: fn(&M::Observation, &M::Params, usize) -> f64,
+        index: usize,
+    },
     IntOutput(fn(&M::Observation) -> i32),
+    IntOutputAt {
+        get: fn(&M::Observation, usize) -> i32,
+        index: usize,
+    },
     BoolOutput(fn(&M::Observation) -> bool),
 }
 
@@ -76,6 +87,9 @@ pub enum Dependencies {
     /// Exactly these variables, by name: inputs and continuous states (for
     /// outputs and derivatives), inputs, parameters and `time` (at initialisation).
     On(&'static [&'static str]),
+    /// Every continuous state of Model Exchange (`ModelExchangeInfo::states`)
+    /// and these variables (inputs).
+    OnStatesAnd(&'static [&'static str]),
     /// At initialisation: every parameter, and these variables (inputs). For
     /// what the model's whole quasi-static start sets: the parameters reach
     /// it through the element laws, the inertias, the drags and the road load.
@@ -88,6 +102,9 @@ impl Dependencies {
         match self {
             Dependencies::Unstated => None,
             Dependencies::On(names) => Some(names.to_vec()),
+            Dependencies::OnStatesAnd(names) => Some(
+                M::description().model_exchange.map_or(&[][..], |me| me.states).iter().chain(names).copied().collect(),
+            ),
             Dependencies::OnParametersAnd(names) => Some(
                 table
                     .variables
@@ -121,6 +138,13 @@ pub struct Variable<M: Model> {
     pub derivative_of: Option<&'static str>,
 }
 
+impl<M: Model> Clone for Variable<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M: Model> Copy for Variable<M> {}
+
 impl<M: Model> Variable<M> {
     /// The independent variable, simulation time in s, at value reference 0.
     pub const fn time() -> Self {
@@ -146,8 +170,9 @@ impl<M: Model> Variable<M> {
             | Access::Input { .. }
             | Access::RealParam { .. }
             | Access::RealCalculated(_)
-            | Access::RealOutput(_) => VarType::Real,
-            Access::IntParam { .. } | Access::IntOutput(_) => VarType::Integer,
+            | Access::RealOutput(_)
+            | Access::RealOutputAt { .. } => VarType::Real,
+            Access::IntParam { .. } | Access::IntOutput(_) | Access::IntOutputAt { .. } => VarType::Integer,
             Access::BoolParam { .. } | Access::BoolOutput(_) => VarType::Boolean,
         }
     }

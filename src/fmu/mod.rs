@@ -9,8 +9,11 @@ mod state;
 #[path = "../../modelDescription/variables.rs"]
 pub mod variables;
 
+use std::sync::LazyLock;
+
 use clunk_fmi2::{DefaultExperiment, Description, EventUpdate, InputValues, Model, ModelExchangeInfo};
 
+use crate::model::layout::{ENGINE, FINAL_DRIVE, LASH_ELEMENTS, N_ELASTIC_MODES};
 use crate::model::{Inputs, Params};
 use crate::simulation::{Observation, Simulation, SimulationState};
 
@@ -27,10 +30,10 @@ pub struct DrivelineFmu;
 /// parameter set.
 #[derive(Clone, Debug)]
 pub struct Derived {
-    pub modal_frequencies_hz: [f64; 6],
+    pub modal_frequencies_hz: [f64; N_ELASTIC_MODES],
 }
 
-static DESCRIPTION: Description = Description {
+static DESCRIPTION: LazyLock<Description> = LazyLock::new(|| Description {
     model_identifier: MODEL_IDENTIFIER,
     guid: GUID,
     version: env!("CARGO_PKG_VERSION"),
@@ -74,14 +77,14 @@ paper's Tables 3 and 4 (lash sizes, pre-damper rates, hysteresis, drags, contact
     },
     can_interpolate_inputs: true,
     model_exchange: Some(ModelExchangeInfo {
-        states: variables::STATES,
-        derivatives: variables::DERIVATIVES,
+        states: &variables::STATES,
+        derivatives: &variables::DERIVATIVES,
         event_indicators: model_exchange::EVENT_INDICATORS,
     }),
     state_marker: *b"DCLKSTAT",
     // 4: a slip carries the relative speed it started from.
     state_version: 4,
-};
+});
 
 /// Input slots of the variable table.
 pub const ENGINE_TORQUE: usize = 0;
@@ -147,9 +150,9 @@ impl Model for DrivelineFmu {
         let o = sim.observe();
         format!(
             "engine {:.1} rpm, engine torque {} N.m, final-drive torque {:.2} N.m, contacts {:?}",
-            o.speed[0] * 30.0 / std::f64::consts::PI,
+            o.speed[ENGINE] * 30.0 / std::f64::consts::PI,
             o.loads.engine_torque,
-            o.loads.element[4] * p.final_drive_radius_wheel,
+            o.loads.element[LASH_ELEMENTS[FINAL_DRIVE]] * p.final_drive_radius_wheel,
             o.contact.map(|c| c.as_i32())
         )
     }

@@ -29,7 +29,7 @@ pub fn ssv(set: ParameterSet) -> String {
     let (p, d) = (set.params(), Params::default());
     let mut units: Vec<&str> = Vec::new();
     let mut body = String::new();
-    for v in VARIABLES {
+    for v in VARIABLES.iter() {
         match v.access {
             Access::IntParam { get, .. } if get(&p) != get(&d) => {
                 let _ = writeln!(
@@ -107,7 +107,7 @@ mod tests {
         let (p, d) = (crate::model::parameter_sets::paper_transients(), Params::default());
         assert!(text.contains("<ssv:Parameter name=\"parameterSet\">\n      <ssv:Integer value=\"1\"/>"));
         let mut listed = 1;
-        for v in VARIABLES {
+        for v in VARIABLES.iter() {
             if let Access::RealParam { get, .. } = v.access {
                 let opening = format!("<ssv:Parameter name=\"{}\">\n      <ssv:Real value=\"", v.name);
                 let Some(at) = text.find(&opening) else {

@@ -7,6 +7,7 @@ use crate::metrics::ClunkMetrics;
 use crate::model::clutch::Stage;
 use crate::model::driveline::{Friction, Inputs, Modes, N_STATES};
 use crate::model::lash::Contact;
+use crate::model::layout::N_LASHES;
 use crate::simulation::{ImpactCounts, SimulationState};
 use crate::solver::Stats;
 
@@ -64,7 +65,7 @@ pub fn read(r: &mut Reader) -> Result<SimulationState, String> {
     let err_old = r.finite("error estimate")?;
     let stats =
         Stats { accepted_steps: r.u64()?, rejected_steps: r.u64()?, rhs_evaluations: r.u64()?, events: r.u64()? };
-    let mut lash = [Contact::Free; 4];
+    let mut lash = [Contact::Free; N_LASHES];
     for c in &mut lash {
         *c = contact(r)?;
     }
@@ -86,7 +87,7 @@ pub fn read(r: &mut Reader) -> Result<SimulationState, String> {
         *x = r.f64()?;
     }
     let metrics = ClunkMetrics::from_array(&m).ok_or("bad clunk-metric counters")?;
-    let mut last_contacts = [Contact::Free; 4];
+    let mut last_contacts = [Contact::Free; N_LASHES];
     for c in &mut last_contacts {
         *c = contact(r)?;
     }

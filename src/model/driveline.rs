@@ -12,7 +12,10 @@ use super::clutch::{ClutchDamper, Stage};
 use super::drag::TransaxleDrag;
 use super::elements::Elements;
 use super::lash::Contact;
-use super::layout::{Arms, CLUTCH, DRAG_BODIES, ELEMENTS, ENGINE, LASH_ELEMENTS, N_ELEMENTS, SHAFT_ELEMENTS, WHEELS};
+use super::layout::{
+    Arms, CLUTCH, DRAG_BODIES, ELEMENTS, ENGINE, ENGINE_TORQUE_BODY, LASH_ELEMENTS, N_DRAGS, N_ELEMENTS,
+    ROAD_DRAG_BODY, SHAFT_ELEMENTS, WHEELS,
+};
 use super::params::{ContactModel, DampingModel, Params};
 use super::road_load::{Road, RoadLoad};
 use crate::linear;
@@ -65,7 +68,7 @@ pub struct Loads {
     /// (element dampers included when they are the damping model).
     pub element: [f64; N_ELEMENTS],
     /// Transaxle drags T_D1 (IS), T_D2 (OSb), T_D3 (DF).
-    pub drag: [f64; 3],
+    pub drag: [f64; N_DRAGS],
     /// Road load at the wheels T_D4, including the `roadDragTorque` input.
     pub road: f64,
     /// Body accelerations [rad/s²].
@@ -87,6 +90,10 @@ impl Loads {
 /// First switching function of the clutch; the lashes' come before it.
 pub const CLUTCH_EVENTS: usize = N_LASHES * super::lash::Lash::EVENT_COUNT;
 
+/// Rows of the padded damping matrix: the bodies rounded up to whole lanes of
+/// four, so a body added to the layout is never left out of the product.
+const DAMPING_ROWS: usize = N_BODIES.next_multiple_of(4);
+
 #[derive(Clone, Debug)]
 pub struct Driveline {
     pub params: Params,
@@ -97,11 +104,11 @@ pub struct Driveline {
     arms: [Arms; N_ELEMENTS],
     drag: TransaxleDrag,
     /// Reference drags times the oil-temperature factor (constant between retunes).
-    drag_reference: [f64; 3],
+    drag_reference: [f64; N_DRAGS],
     road: RoadLoad,
-    /// Constant modal damping matrix by columns, padded to 8 rows so the
-    /// product with the speeds runs in whole SIMD lanes (zero for element damping).
-    damping: [[f64; 8]; N_BODIES],
+    /// Constant modal damping matrix by columns, padded to `DAMPING_ROWS` so
+    /// the product with the speeds runs in whole SIMD lanes (zero for element damping).
+    damping: [[f64; DAMPING_ROWS]; N_BODIES],
     /// Whether element dampers act: they are the damping model, or the lashes
     /// have contact dampers on top of the modal matrix.
     element_dampers: bool,
@@ -148,7 +155,7 @@ impl Driveline {
     }
 
     /// Reference drags times the oil-temperature factor.
-    fn drag_reference(drag: &TransaxleDrag, p: &Params) -> [f64; 3] {
+    fn drag_reference(drag: &TransaxleDrag, p: &Params) -> [f64; N_DRAGS] {
         let oil = drag.temperature_factor(p.oil_temperature);
         [p.drag_input_shaft * oil, p.drag_output_shaft * oil, p.drag_differential * oil]
     }
@@ -169,7 +176,7 @@ impl Driveline {
     fn build(p: &Params, previous: Option<&Driveline>) -> Self {
         let inertia = p.inertias();
         let mut elements = Elements::new(p);
-        let mut damping = [[0.0; 8]; N_BODIES];
+        let mut damping = [[0.0; DAMPING_ROWS]; N_BODIES];
         // Element dampers: a ratio of critical for the element's own two-body
         // oscillator, c = 2 zeta sqrt(k m_e), 1/m_e = sum a_i² / I_i along its
         // coordinate. The model's ratio for every element under element
@@ -362,10 +369,10 @@ impl Driveline {
 
     /// External torques on the bodies: transaxle drags and road load.
     #[inline(always)]
-    fn external_loads(&self, t: f64, w: &[f64], inputs: &Inputs) -> ([f64; 3], f64) {
+    fn external_loads(&self, t: f64, w: &[f64], inputs: &Inputs) -> ([f64; N_DRAGS], f64) {
         let factor = self.drag.speed_factor(w[ENGINE]);
         let drag = std::array::from_fn(|i| TransaxleDrag::torque(self.drag_reference[i], factor, w[DRAG_BODIES[i]]));
-        (drag, self.road.torque(w[WHEELS]) + inputs.road_drag_at(t))
+        (drag, self.road.torque(w[ROAD_DRAG_BODY]) + inputs.road_drag_at(t))
     }
 
     /// All loads and accelerations at `(t, y)` in `modes`.
@@ -391,7 +398,7 @@ impl Driveline {
         // its driven body and holds back its driving one, through its arms.
         // The sums start from -0.0, which adds nothing, not even a sign to a zero.
         let mut tau = [-0.0; N_BODIES];
-        tau[ENGINE] = engine_torque;
+        tau[ENGINE_TORQUE_BODY] = engine_torque;
         for (e, joint) in ELEMENTS.iter().enumerate() {
             tau[joint.driven] += self.body_torques(e, element[e]).1;
         }
@@ -401,8 +408,8 @@ impl Driveline {
         for (&body, d) in DRAG_BODIES.iter().zip(drag) {
             tau[body] -= d;
         }
-        tau[WHEELS] -= road;
-        let mut damping = [0.0; 8];
+        tau[ROAD_DRAG_BODY] -= road;
+        let mut damping = [0.0; DAMPING_ROWS];
         for (column, wj) in self.damping.iter().zip(w) {
             for (d, c) in damping.iter_mut().zip(column) {
                 *d += c * wj;
@@ -461,7 +468,7 @@ impl Driveline {
         for (&body, d) in DRAG_BODIES.iter().zip(loads.drag) {
             dy[SPEED + body] += d * self.inv_inertia[body];
         }
-        dy[SPEED + WHEELS] += loads.road * self.inv_inertia[WHEELS];
+        dy[SPEED + ROAD_DRAG_BODY] += loads.road * self.inv_inertia[ROAD_DRAG_BODY];
     }
 
     /// Friction needed to stick at `(t, y)` and the friction capacity `H/2` there.
@@ -543,11 +550,6 @@ impl Driveline {
             p += el.lashes[l].damping_power(self.model, y[e], rate(e), modes.lash[l], self.sigma);
         }
         p
-    }
-
-    /// Relative displacement across lash `l` (rad or m).
-    pub fn lash_displacement(&self, y: &[f64; N_STATES], l: usize) -> f64 {
-        y[LASH_ELEMENTS[l]]
     }
 
     // --- switching functions of the exact model ---------------------------
@@ -660,7 +662,7 @@ impl Driveline {
         let (drag, road) = self.external_loads(t0, &y[SPEED..], inputs);
         let te = inputs.engine_torque_at(t0);
         // Rigid motion: engine acceleration a, body i at a·n_i. Power balance:
-        let resisting = DRAG_BODIES.iter().zip(drag).fold(0.0, |r, (&b, d)| r + d * n[b]) + road * n[WHEELS];
+        let resisting = DRAG_BODIES.iter().zip(drag).fold(0.0, |r, (&b, d)| r + d * n[b]) + road * n[ROAD_DRAG_BODY];
         let inertia_ref: f64 = (0..N_BODIES).map(|i| self.inertia[i] * n[i] * n[i]).sum();
         let a = (te - resisting) / inertia_ref;
         // Along the chain, each element carries what its driving body receives,

@@ -133,15 +133,18 @@ impl Elements {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::layout::ELEMENTS;
+    use crate::model::layout::{ELEMENTS, FINAL_DRIVE, GEAR3, LASH_ELEMENTS, OUTPUT_SHAFT};
 
     #[test]
     fn the_parameters_land_in_their_elements() {
         let p = Params::default();
         let el = Elements::new(&p);
         let arms = el.arms();
-        assert_eq!(arms[2], Arms { driving: p.gear3_radius_input, driven: p.gear3_radius_output });
-        assert_eq!(arms[4], Arms { driving: p.final_drive_radius_pinion, driven: p.final_drive_radius_wheel });
+        assert_eq!(arms[LASH_ELEMENTS[GEAR3]], Arms { driving: p.gear3_radius_input, driven: p.gear3_radius_output });
+        assert_eq!(
+            arms[LASH_ELEMENTS[FINAL_DRIVE]],
+            Arms { driving: p.final_drive_radius_pinion, driven: p.final_drive_radius_wheel }
+        );
         for (e, joint) in ELEMENTS.iter().enumerate() {
             assert_eq!(joint.mesh, arms[e] != Arms::COAXIAL, "element {e}");
         }
@@ -184,8 +187,8 @@ mod tests {
         let el = Elements::new(&Params::default());
         let d = [0.1, 3e-3, 5e-5, 1e-3, -7e-5, -0.01];
         let own = el.clutch.elastic_energy(d[0])
-            + el.shafts[0].energy(d[3])
-            + [1, 2, 4, 5].iter().enumerate().map(|(l, &e)| el.lashes[l].energy(d[e])).sum::<f64>();
+            + el.shafts[0].energy(d[OUTPUT_SHAFT])
+            + LASH_ELEMENTS.iter().enumerate().map(|(l, &e)| el.lashes[l].energy(d[e])).sum::<f64>();
         assert_eq!(el.elastic_energy(&d), own);
         assert!(own > 0.0);
     }

@@ -16,6 +16,24 @@ pub const OUTPUT_SHAFT_B: usize = 4;
 pub const DIFFERENTIAL: usize = 5;
 pub const WHEELS: usize = 6;
 
+/// How a body is named in variable names, and what it is.
+#[derive(Clone, Copy, Debug)]
+pub struct Naming {
+    pub name: &'static str,
+    pub noun: &'static str,
+}
+
+/// Body names, in body order.
+pub const BODY_NAMES: [Naming; N_BODIES] = [
+    Naming { name: "engine", noun: "engine + flywheel" },
+    Naming { name: "clutchHub", noun: "clutch hub" },
+    Naming { name: "inputShaft", noun: "input shaft" },
+    Naming { name: "outputShaftA", noun: "output shaft (3rd-gear part)" },
+    Naming { name: "outputShaftB", noun: "output shaft (pinion part)" },
+    Naming { name: "differential", noun: "differential (final-drive wheel)" },
+    Naming { name: "wheels", noun: "wheels + vehicle" },
+];
+
 /// The two bodies an element joins. Its coordinate grows when the driving body
 /// turns ahead of the driven one, and its load drives the driven body and
 /// holds back the driving one.
@@ -49,9 +67,56 @@ pub const ELEMENTS: [Joint; N_ELEMENTS] = [
 pub const CLUTCH: usize = 0;
 pub const OUTPUT_SHAFT: usize = 3;
 
+/// What each element's coordinate is, in words and in the bodies' angles.
+pub const ELEMENT_COORDINATES: [Coordinate; N_ELEMENTS] = [
+    Coordinate { noun: "clutch damper deflection", definition: "theta_EF - theta_C" },
+    Coordinate { noun: "hub-spline displacement", definition: "theta_C - theta_IS" },
+    Coordinate { noun: "3rd-gear mesh displacement", definition: "R_3I theta_IS - R_3O theta_OSa" },
+    Coordinate { noun: "output shaft twist", definition: "theta_OSa - theta_OSb" },
+    Coordinate { noun: "final-drive mesh displacement", definition: "R_FD theta_OSb - R_DF theta_DF" },
+    Coordinate { noun: "drive-shaft displacement", definition: "theta_DF - theta_WV" },
+];
+
+#[derive(Clone, Copy, Debug)]
+pub struct Coordinate {
+    pub noun: &'static str,
+    pub definition: &'static str,
+}
+
+/// Which kind an element is, and its place among its kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Clutch,
+    Shaft(usize),
+    Lash(usize),
+}
+
+/// The kind of element `e` (the layout's check below makes it unique).
+pub const fn kind(e: usize) -> Kind {
+    if e == CLUTCH {
+        return Kind::Clutch;
+    }
+    let mut i = 0;
+    while i < N_SHAFTS {
+        if SHAFT_ELEMENTS[i] == e {
+            return Kind::Shaft(i);
+        }
+        i += 1;
+    }
+    i = 0;
+    while i < N_LASHES {
+        if LASH_ELEMENTS[i] == e {
+            return Kind::Lash(i);
+        }
+        i += 1;
+    }
+    panic!("an element of no kind")
+}
+
 /// Shafts without lash, and the element each one is.
 pub const N_SHAFTS: usize = 1;
 pub const SHAFT_ELEMENTS: [usize; N_SHAFTS] = [OUTPUT_SHAFT];
+pub const SHAFT_NAMES: [&str; N_SHAFTS] = ["outputShaft"];
 
 /// Lash elements, in order along the chain, and the element each one is.
 pub const N_LASHES: usize = 4;
@@ -61,9 +126,21 @@ pub const GEAR3: usize = 1;
 pub const FINAL_DRIVE: usize = 2;
 pub const DRIVE_SHAFT: usize = 3;
 pub const LASH_ELEMENTS: [usize; N_LASHES] = [1, 2, 4, 5];
+/// What each lash is, in words.
+pub const LASH_NOUNS: [&str; N_LASHES] = ["hub spline", "3rd gear", "final drive", "drive-shaft spline"];
 
 /// Bodies the transaxle drags T_D1, T_D2, T_D3 act on.
-pub const DRAG_BODIES: [usize; 3] = [INPUT_SHAFT, OUTPUT_SHAFT_B, DIFFERENTIAL];
+pub const N_DRAGS: usize = 3;
+pub const DRAG_BODIES: [usize; N_DRAGS] = [INPUT_SHAFT, OUTPUT_SHAFT_B, DIFFERENTIAL];
+
+/// Where the inputs act: the engine torque on the engine, the extra road drag
+/// on the wheels. The clutch's friction passes the engine torque on to the
+/// body it drives while it sticks.
+pub const ENGINE_TORQUE_BODY: usize = ENGINE;
+pub const ROAD_DRAG_BODY: usize = WHEELS;
+
+/// The elastic modes of the linearised chain: one per body but the rigid one.
+pub const N_ELASTIC_MODES: usize = N_BODIES - 1;
 
 pub const N_STATES: usize = N_ELEMENTS + N_BODIES;
 /// Index of the first speed in the state.
@@ -97,6 +174,9 @@ const _: () = {
         assert!(kinds[e] == 1);
         e += 1;
     }
+    // The clutch joins the engine to the hub: its friction is where the
+    // engine torque reaches a second body while it sticks.
+    assert!(ELEMENTS[CLUTCH].driving == ENGINE_TORQUE_BODY);
 };
 
 /// How an element's coordinate follows its two bodies,
