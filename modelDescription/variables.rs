@@ -4,7 +4,8 @@
 //! `modelDescription.xml` is generated from it and the FMI getters and setters
 //! dispatch through it. Value references are unique across types: Reals below
 //! 100 and from 300, Integers from 100 (outputs) and 1100 (parameters),
-//! Booleans from 150 and 1200.
+//! Booleans from 150 and 1200. What the layout generates takes a block of
+//! `BLOCK` references per kind: Reals from 200, Integers from 110.
 
 use std::sync::LazyLock;
 
@@ -15,8 +16,8 @@ use super::{Derived, DrivelineFmu, ENGINE_TORQUE, ROAD_DRAG};
 use crate::model::driveline::N_STATES;
 use crate::model::layout::{
     BODY_NAMES, CLUTCH, DIFFERENTIAL, DRIVE_SHAFT, ELEMENT_COORDINATES, ELEMENTS, ENGINE, ENGINE_TORQUE_BODY,
-    FINAL_DRIVE, GEAR3, INPUT_SPLINE, Kind, LASH_ELEMENTS, LASH_NAMES, LASH_NOUNS, N_ELEMENTS, N_LASHES, OUTPUT_SHAFT,
-    ROAD_DRAG_BODY, SHAFT_NAMES, WHEELS, kind,
+    FINAL_DRIVE, GEAR3, INPUT_SPLINE, Kind, LASH_ELEMENTS, LASH_NAMES, LASH_NOUNS, N_BODIES, N_ELEMENTS, N_LASHES,
+    OUTPUT_SHAFT, ROAD_DRAG_BODY, SHAFT_NAMES, WHEELS, kind,
 };
 use crate::model::params::{ContactModel, DampingModel, Method, ParameterSet, Params};
 use crate::simulation::Observation;
@@ -1074,12 +1075,35 @@ fn derivative(mut v: V, state: String) -> V {
     v
 }
 
-/// Speeds 10–16, body accelerations 86–92.
+/// References for generated variables: one block per kind, one reference per
+/// body, element or lash, with room for a layout that grows.
+const BLOCK: u32 = 10;
+const SPEEDS: u32 = 200;
+const ACCELERATIONS: u32 = SPEEDS + BLOCK;
+const COORDINATES: u32 = ACCELERATIONS + BLOCK;
+const RATES: u32 = COORDINATES + BLOCK;
+const RATES_OF_RATES: u32 = RATES + BLOCK;
+const CONTACTS: u32 = 110;
+const IMPACTS: u32 = CONTACTS + BLOCK;
+const _: () = assert!(
+    N_BODIES as u32 <= BLOCK
+        && N_ELEMENTS as u32 <= BLOCK
+        && N_LASHES as u32 <= BLOCK
+        && RATES_OF_RATES + BLOCK <= 300
+        && IMPACTS + BLOCK <= 130
+);
+
+/// Reference `index` of the block from `first`.
+fn in_block(first: u32, index: usize) -> u32 {
+    first + index as u32
+}
+
+/// Speeds and body accelerations.
 fn per_body() -> Vec<V> {
     let mut vars = Vec::new();
     for (b, body) in BODY_NAMES.iter().enumerate() {
         let speed = real_output_at(
-            10 + b as u32,
+            in_block(SPEEDS, b),
             speed_name(b),
             "rad/s",
             format!("{} speed", capitalised(body.noun)),
@@ -1090,7 +1114,7 @@ fn per_body() -> Vec<V> {
     }
     for (b, body) in BODY_NAMES.iter().enumerate() {
         let mut accel = real_output_at(
-            86 + b as u32,
+            in_block(ACCELERATIONS, b),
             format!("der({})", speed_name(b)),
             "rad/s2",
             format!("{} angular acceleration", capitalised(body.noun)),
@@ -1105,17 +1129,14 @@ fn per_body() -> Vec<V> {
     vars
 }
 
-/// Value references of the element coordinates, in element order.
-const COORDINATE_VRS: [u32; N_ELEMENTS] = [60, 61, 62, 66, 63, 64];
-
-/// Coordinates 60–66, their rates 80–85 and the rates' rates 93–98.
+/// Element coordinates, their rates and the rates' rates.
 fn per_element() -> Vec<V> {
     let mut vars = Vec::new();
     for (e, c) in ELEMENT_COORDINATES.iter().enumerate() {
         let name = coordinate_name(e);
         let description = format!("{} {}", capitalised(c.noun), c.definition);
         vars.push(real_output_at(
-            COORDINATE_VRS[e],
+            in_block(COORDINATES, e),
             name,
             coordinate_unit(e, 0),
             description,
@@ -1126,7 +1147,7 @@ fn per_element() -> Vec<V> {
     for (e, c) in ELEMENT_COORDINATES.iter().enumerate() {
         let name = format!("der({})", coordinate_name(e));
         let rate = real_output_at(
-            80 + e as u32,
+            in_block(RATES, e),
             name.clone(),
             coordinate_unit(e, 1),
             format!("Rate of the {}", c.noun),
@@ -1140,7 +1161,7 @@ fn per_element() -> Vec<V> {
     for (e, c) in ELEMENT_COORDINATES.iter().enumerate() {
         let joint = ELEMENTS[e];
         let mut second = real_output_at(
-            93 + e as u32,
+            in_block(RATES_OF_RATES, e),
             format!("der({},2)", coordinate_name(e)),
             coordinate_unit(e, 2),
             format!("Rate of the {}'s rate", c.noun),
@@ -1153,7 +1174,7 @@ fn per_element() -> Vec<V> {
     vars
 }
 
-/// Contact states 110–113 and impact counts 120–123.
+/// Contact states and impact counts.
 fn per_lash() -> Vec<V> {
     let int_output = |vr: u32, name: String, min: f64, max: Option<f64>, description: String, get, l| V {
         name: leak(name),
@@ -1171,7 +1192,7 @@ fn per_lash() -> Vec<V> {
     };
     let contacts = (0..N_LASHES).map(|l| {
         int_output(
-            110 + l as u32,
+            in_block(CONTACTS, l),
             format!("lash.{}.contact", LASH_NAMES[l]),
             -1.0,
             Some(1.0),
@@ -1182,7 +1203,7 @@ fn per_lash() -> Vec<V> {
     });
     let impacts = (0..N_LASHES).map(|l| {
         let v = int_output(
-            120 + l as u32,
+            in_block(IMPACTS, l),
             format!("lash.{}.impacts", LASH_NAMES[l]),
             0.0,
             None,
