@@ -414,6 +414,26 @@ impl<M: Model> Instance<M> {
         Ok(fmi2OK)
     }
 
+    /// The event indicators at the current state in either interface (FMI 3.0
+    /// declares them as variables, which a Co-Simulation master may read too).
+    /// A Co-Simulation instance evaluates them on a copy of its simulation, so
+    /// its own integrator is left exactly as it was.
+    pub fn event_indicators_as_variables(&mut self, z: &mut [f64]) -> CallResult {
+        if self.interface == Interface::ModelExchange {
+            return self.get_event_indicators(z);
+        }
+        let expected = M::description().model_exchange.map_or(0, |me| me.event_indicators);
+        Self::check_count("event indicators", "count", z.len(), expected)?;
+        if self.core.state == State::InitializationMode {
+            self.ensure_simulation()?;
+        }
+        self.apply_inputs()?;
+        let sim = self.sim.as_ref().ok_or("event indicators are available only after initialisation")?;
+        let mut copy = M::restore(&self.core.params, &M::snapshot(sim), None);
+        M::event_indicators(&mut copy, z);
+        Ok(fmi2OK)
+    }
+
     pub fn get_nominals(&mut self, x: &mut [f64]) -> CallResult {
         Self::check_count("fmi2GetNominalsOfContinuousStates", "nx", x.len(), self.me_info().states.len())?;
         M::nominals(&self.core.params, x);

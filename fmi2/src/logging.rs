@@ -71,26 +71,61 @@ impl Category {
     }
 }
 
+/// An FMI 3.0 importer's logger (`fmi3LogMessageCallback`): not variadic,
+/// no instance name; the status codes are FMI 2.0's (both start fmiOK = 0).
+pub type Fmi3LogMessage = unsafe extern "C" fn(
+    environment: *mut std::ffi::c_void,
+    status: fmi2Status,
+    category: fmi2String,
+    message: fmi2String,
+);
+
+/// Where messages go: an FMI 2.0 callback table, or an FMI 3.0 callback and
+/// its instance environment.
+#[derive(Clone, Copy)]
+enum Sink {
+    Fmi2(fmi2CallbackFunctions),
+    Fmi3 { log_message: Option<Fmi3LogMessage>, environment: *mut std::ffi::c_void },
+}
+
 /// The importer's logger with the instance name and the categories switched on.
 pub struct Logger {
-    callbacks: fmi2CallbackFunctions,
+    sink: Sink,
     instance_name: CString,
     enabled: [bool; CATEGORIES.len()],
 }
 
 impl Logger {
     pub fn new(callbacks: fmi2CallbackFunctions, instance_name: CString, logging_on: bool) -> Self {
+        Self::with_sink(Sink::Fmi2(callbacks), instance_name, logging_on)
+    }
+
+    /// A logger for an FMI 3.0 instance (`fmi3Instantiate*`).
+    pub fn new_fmi3(
+        log_message: Option<Fmi3LogMessage>,
+        environment: *mut std::ffi::c_void,
+        instance_name: CString,
+        logging_on: bool,
+    ) -> Self {
+        Self::with_sink(Sink::Fmi3 { log_message, environment }, instance_name, logging_on)
+    }
+
+    fn with_sink(sink: Sink, instance_name: CString, logging_on: bool) -> Self {
         let enabled = CATEGORIES.map(|c| match c {
             Category::Discard | Category::Error | Category::Fatal => true,
             Category::Calls => false,
             _ => logging_on,
         });
-        Logger { callbacks, instance_name, enabled }
+        Logger { sink, instance_name, enabled }
     }
 
     #[inline]
     pub fn is_on(&self, category: Category) -> bool {
-        self.enabled[category as usize] && self.callbacks.logger.is_some()
+        let connected = match self.sink {
+            Sink::Fmi2(callbacks) => callbacks.logger.is_some(),
+            Sink::Fmi3 { log_message, .. } => log_message.is_some(),
+        };
+        self.enabled[category as usize] && connected
     }
 
     /// Logs the text `message()` makes, if the category is on.
@@ -117,19 +152,30 @@ impl Logger {
     }
 
     fn send(&self, status: fmi2Status, category: Category, message: &str) {
-        let Some(logger) = self.callbacks.logger else { return };
         let category = CString::new(category.name()).unwrap_or_default();
-        let text = CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
-        // SAFETY: the logger was supplied by the importer for this instance. The
-        // text is the format, with every `%` doubled, so no argument is read.
-        unsafe {
-            logger(
-                self.callbacks.componentEnvironment,
-                self.instance_name.as_ptr(),
-                status,
-                category.as_ptr(),
-                text.as_ptr(),
-            );
+        match self.sink {
+            Sink::Fmi2(callbacks) => {
+                let Some(logger) = callbacks.logger else { return };
+                let text = CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
+                // SAFETY: the logger was supplied by the importer for this instance. The
+                // text is the format, with every `%` doubled, so no argument is read.
+                unsafe {
+                    logger(
+                        callbacks.componentEnvironment,
+                        self.instance_name.as_ptr(),
+                        status,
+                        category.as_ptr(),
+                        text.as_ptr(),
+                    );
+                }
+            }
+            Sink::Fmi3 { log_message, environment } => {
+                let Some(logger) = log_message else { return };
+                // FMI 3.0 passes the message as text, not as a format.
+                let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+                // SAFETY: the callback and environment were supplied by the importer for this instance.
+                unsafe { logger(environment, status, category.as_ptr(), text.as_ptr()) };
+            }
         }
     }
 

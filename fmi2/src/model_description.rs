@@ -65,7 +65,7 @@ pub fn variability_name(v: Variability) -> &'static str {
 }
 
 /// FMI `initial` attribute, where the spec lets it be stated.
-fn initial<M: Model>(v: &Variable<M>) -> Option<&'static str> {
+pub fn initial<M: Model>(v: &Variable<M>) -> Option<&'static str> {
     match v.causality {
         Causality::Parameter => Some("exact"),
         Causality::CalculatedParameter | Causality::Output | Causality::Local => Some("calculated"),
@@ -107,7 +107,7 @@ fn dependencies_attribute<M: Model>(v: &Variable<M>, dependencies: Dependencies)
 /// The continuous states' nominal values, as `fmi2GetNominalsOfContinuousStates`
 /// gives them for the default parameters (the model's own function, so the
 /// XML and the binary cannot disagree).
-fn state_nominals<M: Model>() -> Vec<(&'static str, f64)> {
+pub fn state_nominals<M: Model>() -> Vec<(&'static str, f64)> {
     let Some(me) = M::description().model_exchange else { return Vec::new() };
     let mut x = vec![0.0; me.states.len()];
     M::nominals(&M::Params::default(), &mut x);
@@ -115,6 +115,37 @@ fn state_nominals<M: Model>() -> Vec<(&'static str, f64)> {
         assert!(n.is_finite() && *n > 0.0, "{name}: nominal {n} is not a positive number");
     }
     me.states.iter().copied().zip(x).collect()
+}
+
+/// The `UnitDefinitions` element (the same in FMI 2.0 and 3.0): the units the
+/// model's Real variables use, indented for the model description.
+pub fn unit_definitions<M: Model>() -> String {
+    let mut x = String::new();
+    let _ = writeln!(x, "  <UnitDefinitions>");
+    for (name, base, displays) in used_units::<M>() {
+        if base.is_empty() && displays.is_empty() {
+            let _ = writeln!(x, r#"    <Unit name="{}"/>"#, escape(name));
+            continue;
+        }
+        let _ = writeln!(x, r#"    <Unit name="{}">"#, escape(name));
+        if !base.is_empty() {
+            let _ = writeln!(x, "      <BaseUnit {base}/>");
+        }
+        for (display, factor, offset) in *displays {
+            if *offset == 0.0 {
+                let _ = writeln!(x, r#"      <DisplayUnit name="{}" factor="{factor:?}"/>"#, escape(display));
+            } else {
+                let _ = writeln!(
+                    x,
+                    r#"      <DisplayUnit name="{}" factor="{factor:?}" offset="{offset:?}"/>"#,
+                    escape(display)
+                );
+            }
+        }
+        let _ = writeln!(x, "    </Unit>");
+    }
+    let _ = writeln!(x, "  </UnitDefinitions>");
+    x
 }
 
 pub fn xml<M: Model>() -> String {
@@ -142,30 +173,7 @@ pub fn xml<M: Model>() -> String {
         r#"  <CoSimulation modelIdentifier="{id}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="{}" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
         d.can_interpolate_inputs
     );
-    let _ = writeln!(x, "  <UnitDefinitions>");
-    for (name, base, displays) in used_units::<M>() {
-        if base.is_empty() && displays.is_empty() {
-            let _ = writeln!(x, r#"    <Unit name="{}"/>"#, escape(name));
-            continue;
-        }
-        let _ = writeln!(x, r#"    <Unit name="{}">"#, escape(name));
-        if !base.is_empty() {
-            let _ = writeln!(x, "      <BaseUnit {base}/>");
-        }
-        for (display, factor, offset) in *displays {
-            if *offset == 0.0 {
-                let _ = writeln!(x, r#"      <DisplayUnit name="{}" factor="{factor:?}"/>"#, escape(display));
-            } else {
-                let _ = writeln!(
-                    x,
-                    r#"      <DisplayUnit name="{}" factor="{factor:?}" offset="{offset:?}"/>"#,
-                    escape(display)
-                );
-            }
-        }
-        let _ = writeln!(x, "    </Unit>");
-    }
-    let _ = writeln!(x, "  </UnitDefinitions>");
+    x.push_str(&unit_definitions::<M>());
     let _ = writeln!(x, "  <LogCategories>");
     for c in CATEGORIES {
         let _ = writeln!(x, r#"    <Category name="{}" description="{}"/>"#, c.name(), escape(c.description()));
