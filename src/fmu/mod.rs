@@ -246,6 +246,18 @@ pub mod exports {
     clunk_fmi2::export_fmi2!(super::DrivelineFmu);
 }
 
+/// The FMI 3.0 functions of DrivelineClunk, under their standard names (the
+/// `fmi3` prefix keeps them apart from the FMI 2.0 ones in the same library).
+pub mod exports_fmi3 {
+    #![allow(non_snake_case, clippy::missing_safety_doc)]
+    clunk_fmi3::export_fmi3!(super::DrivelineFmu);
+}
+
+/// `modelDescription.xml` of DrivelineClunk's FMI 3.0 edition.
+pub fn model_description_fmi3_xml() -> String {
+    clunk_fmi3::model_description::xml::<DrivelineFmu>()
+}
+
 /// `modelDescription.xml` of DrivelineClunk.
 pub fn model_description_xml() -> String {
     clunk_fmi2::model_description::xml::<DrivelineFmu>()
