@@ -1,10 +1,12 @@
-//! Writes DrivelineClunk's `modelDescription.xml` and
-//! `documentation/index.html` into the directory given (`cargo xtask fmu`
-//! packages them).
+//! Writes DrivelineClunk's `modelDescription.xml`, its FMI 3.0 edition's
+//! `fmi3/modelDescription.xml` and `documentation/index.html` into the
+//! directory given (`cargo xtask fmu` packages them).
 
 fn main() -> std::io::Result<()> {
     let dir = std::path::PathBuf::from(std::env::args().nth(1).expect("usage: driveline_clunk_files DIR"));
     std::fs::create_dir_all(dir.join("documentation"))?;
+    std::fs::create_dir_all(dir.join("fmi3"))?;
     std::fs::write(dir.join("modelDescription.xml"), driveline_clunk::fmu::model_description_xml())?;
+    std::fs::write(dir.join("fmi3/modelDescription.xml"), driveline_clunk::fmu::model_description_fmi3_xml())?;
     std::fs::write(dir.join("documentation/index.html"), driveline_clunk::fmu::documentation_html())
 }

@@ -16,6 +16,8 @@ use crate::toolchain::{self, WindowsToolchain, ZigToolchain};
 /// One shared library and its path inside the FMU.
 pub struct Binary {
     pub fmu_path: String,
+    /// Its path inside the FMU's FMI 3.0 edition.
+    pub fmi3_path: String,
     pub bytes: Vec<u8>,
 }
 
@@ -102,7 +104,7 @@ pub fn build(
         let bytes = std::fs::read(&file).map_err(|e| format!("reading {}: {e}", file.display()))?;
         let fmu_path = target.fmu_library_path(model_identifier);
         notes.push(describe(&target, &fmu_path, &bytes, &route)?);
-        binaries.push(Binary { fmu_path, bytes });
+        binaries.push(Binary { fmi3_path: target.fmi3_library_path(model_identifier), fmu_path, bytes });
     }
     for note in notes {
         println!("{note}");

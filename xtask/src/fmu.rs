@@ -9,6 +9,11 @@
 //! dev-dependencies), so this task links no model's exports.
 //! The archives are reproducible: fixed entry order, fixed timestamps
 //! (1980-01-01, the zip epoch) and fixed permissions.
+//!
+//! DrivelineClunk also has an FMI 3.0 edition, `target/fmu/fmi3/DrivelineClunk.fmu`:
+//! the same binaries (the library exports the `fmi2*` and the `fmi3*`
+//! functions), in the FMI 3.0 platform folders, with its 3.0 model
+//! description and the icon in `terminalsAndIcons/`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -34,6 +39,9 @@ pub const DRIVELINE: FmuCrate =
 pub const ENGINE_ECU: FmuCrate =
     FmuCrate { package: "engine-ecu", lib_name: "engine_ecu", model_identifier: "EngineEcu", dir: "engine_ecu" };
 pub const ALL: [&FmuCrate; 2] = [&DRIVELINE, &ENGINE_ECU];
+/// The FMUs with an FMI 3.0 edition: their `<lib>_files` also write
+/// `fmi3/modelDescription.xml`.
+pub const FMI3_EDITIONS: [&FmuCrate; 1] = [&DRIVELINE];
 
 pub fn project_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the project").to_path_buf()
@@ -49,6 +57,16 @@ impl FmuCrate {
         };
         project_root().join(dir).join(format!("{}.fmu", self.model_identifier))
     }
+
+    /// Where the FMI 3.0 edition goes: `fmi3/` beside the FMI 2.0 archive.
+    pub fn fmi3_path(&self, platforms: Platforms) -> PathBuf {
+        let two = self.fmu_path(platforms);
+        two.parent().expect("has a parent").join("fmi3").join(two.file_name().expect("has a name"))
+    }
+
+    fn has_fmi3_edition(&self) -> bool {
+        FMI3_EDITIONS.iter().any(|f| f.package == self.package)
+    }
 }
 
 pub fn run(args: &[String]) -> Result<(), String> {
@@ -58,8 +76,9 @@ pub fn run(args: &[String]) -> Result<(), String> {
         ensure_toolchains()?;
     }
     for fmu in ALL {
-        let path = package(fmu, platforms)?;
-        println!("wrote {}", path.display());
+        for path in package(fmu, platforms)? {
+            println!("wrote {}", path.display());
+        }
     }
     Ok(())
 }
@@ -67,7 +86,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
 /// Builds DrivelineClunk for this machine and packages it into
 /// `target/fmu/host/`; returns the .fmu path.
 pub fn build() -> Result<PathBuf, String> {
-    package(&DRIVELINE, Platforms::HostOnly)
+    Ok(package(&DRIVELINE, Platforms::HostOnly)?.remove(0))
 }
 
 /// Installs the shipped binaries' tool chains (`cargo xtask toolchain`) when
@@ -85,11 +104,18 @@ fn ensure_toolchains() -> Result<(), String> {
 /// Builds both FMUs for the shipped platforms; returns their paths (DrivelineClunk, EngineEcu).
 pub fn build_all() -> Result<(PathBuf, PathBuf), String> {
     ensure_toolchains()?;
-    Ok((package(&DRIVELINE, Platforms::Shipped)?, package(&ENGINE_ECU, Platforms::Shipped)?))
+    Ok((package(&DRIVELINE, Platforms::Shipped)?.remove(0), package(&ENGINE_ECU, Platforms::Shipped)?.remove(0)))
 }
 
-/// The model description and documentation page, written by the crate itself.
-fn generated_files(fmu: &FmuCrate) -> Result<(Vec<u8>, Vec<u8>), String> {
+/// The model descriptions (FMI 2.0, and 3.0 for an FMU with that edition)
+/// and the documentation page, written by the crate itself.
+struct GeneratedFiles {
+    model_description: Vec<u8>,
+    model_description_fmi3: Option<Vec<u8>>,
+    documentation: Vec<u8>,
+}
+
+fn generated_files(fmu: &FmuCrate) -> Result<GeneratedFiles, String> {
     let root = project_root();
     let dir = root.join("target/fmu/generated").join(fmu.model_identifier);
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -107,32 +133,50 @@ fn generated_files(fmu: &FmuCrate) -> Result<(Vec<u8>, Vec<u8>), String> {
     let read = |name: &str| {
         std::fs::read(dir.join(name)).map_err(|e| format!("reading {name} of {}: {e}", fmu.model_identifier))
     };
-    Ok((read("modelDescription.xml")?, read("documentation/index.html")?))
+    Ok(GeneratedFiles {
+        model_description: read("modelDescription.xml")?,
+        model_description_fmi3: if fmu.has_fmi3_edition() { Some(read("fmi3/modelDescription.xml")?) } else { None },
+        documentation: read("documentation/index.html")?,
+    })
 }
 
-/// Builds the shared library for each platform into one .fmu.
-fn package(fmu: &FmuCrate, platforms: Platforms) -> Result<PathBuf, String> {
+/// Builds the shared library for each platform into one .fmu, and into its
+/// FMI 3.0 edition if it has one; returns the paths written, FMI 2.0 first.
+fn package(fmu: &FmuCrate, platforms: Platforms) -> Result<Vec<PathBuf>, String> {
     let root = project_root();
     let binaries = binaries::build(&root, fmu.package, fmu.lib_name, fmu.model_identifier, platforms)?;
-    let (model_description, documentation) = generated_files(fmu)?;
+    let files = generated_files(fmu)?;
     // The icon importers show, rendered from the crate's modelDescription/model.svg.
     let icon = std::fs::read(root.join(fmu.dir).join("modelDescription/model.png")).ok();
-    let out = fmu.fmu_path(platforms);
+    let mut entries: Vec<(String, Vec<u8>)> = vec![("modelDescription.xml".into(), files.model_description)];
+    entries.extend(icon.clone().map(|png| ("model.png".to_string(), png)));
+    entries.extend(binaries.iter().map(|b| (b.fmu_path.clone(), b.bytes.clone())));
+    entries.push(("documentation/index.html".into(), files.documentation.clone()));
+    let mut written = vec![write_archive(&fmu.fmu_path(platforms), entries)?];
+    if let Some(model_description) = files.model_description_fmi3 {
+        let mut entries: Vec<(String, Vec<u8>)> = vec![("modelDescription.xml".into(), model_description)];
+        // FMI 3.0 keeps the icon in terminalsAndIcons/ (section 2.5.1).
+        entries.extend(icon.map(|png| ("terminalsAndIcons/icon.png".to_string(), png)));
+        entries.extend(binaries.into_iter().map(|b| (b.fmi3_path, b.bytes)));
+        entries.push(("documentation/index.html".into(), files.documentation));
+        written.push(write_archive(&fmu.fmi3_path(platforms), entries)?);
+    }
+    Ok(written)
+}
+
+/// Writes the entries, in order, into a reproducible zip at `out`.
+fn write_archive(out: &Path, entries: Vec<(String, Vec<u8>)>) -> Result<PathBuf, String> {
     std::fs::create_dir_all(out.parent().expect("has a parent")).map_err(|e| e.to_string())?;
-    let file = std::fs::File::create(&out).map_err(|e| format!("creating {}: {e}", out.display()))?;
+    let file = std::fs::File::create(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
-    let mut entries: Vec<(String, Vec<u8>)> = vec![("modelDescription.xml".into(), model_description)];
-    entries.extend(icon.map(|png| ("model.png".to_string(), png)));
-    entries.extend(binaries.into_iter().map(|b| (b.fmu_path, b.bytes)));
-    entries.push(("documentation/index.html".into(), documentation));
     for (name, bytes) in entries {
         zip.start_file(name.as_str(), opts).map_err(|e| format!("zip {name}: {e}"))?;
         zip.write_all(&bytes).map_err(|e| format!("zip {name}: {e}"))?;
     }
     zip.finish().map_err(|e| format!("finishing {}: {e}", out.display()))?;
-    Ok(out)
+    Ok(out.to_path_buf())
 }

@@ -123,6 +123,21 @@ impl Target {
         format!("binaries/{}/{model_identifier}.{extension}", self.folder)
     }
 
+    /// The path of the shared library inside an FMI 3.0 FMU: the platform tuple
+    /// `<arch>-<os>` of FMI 3.0 (section 2.5.1.1) names the folder.
+    pub fn fmi3_library_path(&self, model_identifier: &str) -> String {
+        let arch = match self.triple.split('-').next().unwrap_or_default() {
+            "i686" => "x86",
+            other => other,
+        };
+        let (os, extension) = match self.os {
+            Os::Linux => ("linux", "so"),
+            Os::Windows => ("windows", "dll"),
+            Os::Darwin => ("darwin", "dylib"),
+        };
+        format!("binaries/{arch}-{os}/{model_identifier}.{extension}")
+    }
+
     /// The `--target` that cargo-zigbuild gets: Linux targets carry the glibc floor.
     pub fn zigbuild_target(&self) -> String {
         match self.os {
@@ -258,7 +273,24 @@ mod tests {
         }
         let ecu = Target::from_triple("x86_64-pc-windows-gnu").unwrap();
         assert_eq!(ecu.cargo_library_file("engine_ecu"), "engine_ecu.dll");
+        assert_eq!(ecu.fmi3_library_path("EngineEcu"), "binaries/x86_64-windows/EngineEcu.dll");
         assert_eq!(ecu.fmu_library_path("EngineEcu"), "binaries/win64/EngineEcu.dll");
+    }
+
+    #[test]
+    fn each_target_has_its_fmi3_platform_tuple() {
+        let expected = [
+            ("x86_64-unknown-linux-gnu", "binaries/x86_64-linux/DrivelineClunk.so"),
+            ("i686-unknown-linux-gnu", "binaries/x86-linux/DrivelineClunk.so"),
+            ("aarch64-unknown-linux-gnu", "binaries/aarch64-linux/DrivelineClunk.so"),
+            ("x86_64-pc-windows-gnu", "binaries/x86_64-windows/DrivelineClunk.dll"),
+            ("i686-pc-windows-msvc", "binaries/x86-windows/DrivelineClunk.dll"),
+            ("x86_64-apple-darwin", "binaries/x86_64-darwin/DrivelineClunk.dylib"),
+            ("aarch64-apple-darwin", "binaries/aarch64-darwin/DrivelineClunk.dylib"),
+        ];
+        for (triple, fmu_path) in expected {
+            assert_eq!(Target::from_triple(triple).unwrap().fmi3_library_path("DrivelineClunk"), fmu_path, "{triple}");
+        }
     }
 
     #[test]
