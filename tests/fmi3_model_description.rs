@@ -38,7 +38,7 @@ fn the_variables_are_the_table_s_and_the_event_indicators() {
     let declared: Vec<_> = variables.children().filter(|n| n.is_element()).collect();
     let indicators: Vec<u32> = event_indicator_vrs::<DrivelineFmu>().collect();
     assert_eq!(declared.len(), VARIABLES.len() + indicators.len());
-    for (node, v) in declared.iter().zip(VARIABLES) {
+    for (node, v) in declared.iter().zip(VARIABLES.iter()) {
         assert_eq!(node.tag_name().name(), element_name(v.var_type()), "{}", v.name);
         assert_eq!(node.attribute("name"), Some(v.name));
         assert_eq!(vr_of(*node), v.vr, "{}", v.name);
