@@ -2,8 +2,10 @@
 //! crate unpacks the archive, parses `modelDescription.xml` with its own schema,
 //! loads the binary with `dlopen` and drives it through the C ABI.
 
+#[path = "common/packaged.rs"]
+mod packaged;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 use fmi::fmi2::import::Fmi2Import;
@@ -23,22 +25,10 @@ fn project_root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Packages the FMU from the current sources (`cargo xtask fmu`, incremental),
-/// once per test run, so the archive under test is never a stale one.
+/// The archive `cargo xtask fmu` packaged from the current sources, once per test run.
 fn packaged_fmu() -> &'static Path {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
-            .current_dir(project_root())
-            .args(["xtask", "fmu"])
-            .status()
-            .expect("running `cargo xtask fmu`");
-        assert!(status.success(), "`cargo xtask fmu` failed with {status}");
-        let path = project_root().join("target/fmu").join(format!("{MODEL_IDENTIFIER}.fmu"));
-        assert!(path.is_file(), "`cargo xtask fmu` did not write {}", path.display());
-        path
-    })
+    FMU.get_or_init(|| packaged::fmus(project_root(), &[MODEL_IDENTIFIER]).remove(0))
 }
 
 fn load() -> Fmi2Import {

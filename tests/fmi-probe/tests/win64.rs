@@ -7,6 +7,9 @@
 //! standard library's sources, MinGW-w64, wine64). The Windows probe is built
 //! once, into `target/win64`, beside the FMUs' own Windows builds.
 
+#[path = "../../common/packaged.rs"]
+mod packaged;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -34,19 +37,13 @@ fn windows_target_dir() -> PathBuf {
     project_root().join("target/win64")
 }
 
-/// `cargo xtask fmu` once per test run: both FMUs, both platforms, from the current sources.
+/// Both FMUs, both platforms, packaged from the current sources, once per test run.
 fn packaged() -> &'static (PathBuf, PathBuf) {
     static FMUS: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
     FMUS.get_or_init(|| {
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
-            .current_dir(project_root())
-            .args(["xtask", "fmu"])
-            .status()
-            .expect("running `cargo xtask fmu`");
-        assert!(status.success(), "`cargo xtask fmu` failed with {status}");
-        let fmu = |id: &str| project_root().join("target/fmu").join(format!("{id}.fmu"));
-        (fmu("DrivelineClunk"), fmu("EngineEcu"))
+        let [driveline, ecu]: [PathBuf; 2] =
+            packaged::fmus(project_root(), &["DrivelineClunk", "EngineEcu"]).try_into().expect("two archives");
+        (driveline, ecu)
     })
 }
 
