@@ -23,7 +23,6 @@
 
 mod abi;
 mod accuracy;
-mod allocations;
 mod clock;
 mod fmpy;
 mod grade;
@@ -36,6 +35,10 @@ mod realtime;
 mod rk4;
 mod stats;
 mod text;
+
+// The process's allocator counts each thread's allocations, so a run through the
+// FMU's functions linked into it can show that its steps allocate nothing.
+clunk_fmi2::counting_allocator!();
 
 use std::hint::black_box;
 use std::time::Instant;

@@ -14,7 +14,7 @@ use cpu_time::ThreadTime;
 use driveline_clunk::model::params::REAL_TIME_STEP;
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent, drive_cycle_torque};
 
-use super::allocations;
+use super::allocations_on_this_thread;
 use super::machine::{load_average, machine};
 use crate::fmu::{build, project_root};
 use crate::importer::Fmu;
@@ -56,7 +56,7 @@ fn cycle(fmu: &Fmu, fixed_step: Option<f64>, count: bool) -> Result<Cycle, Strin
     let mut run = Cycle { times: Vec::with_capacity(capacity), rhs: Vec::with_capacity(capacity), allocations: 0 };
     let mut rhs_before = [0];
     inst.get_integers(&[rhs_vr], &mut rhs_before)?;
-    let before = allocations::on_this_thread();
+    let before = allocations_on_this_thread();
     for k in 0..steps {
         let t = k as f64 * DT;
         set_engine_torque(&mut inst, torque_vr, drive_cycle_torque(t))?;
@@ -72,7 +72,7 @@ fn cycle(fmu: &Fmu, fixed_step: Option<f64>, count: bool) -> Result<Cycle, Strin
             rhs_before = rhs;
         }
     }
-    run.allocations = allocations::on_this_thread() - before;
+    run.allocations = allocations_on_this_thread() - before;
     inst.terminate()?;
     Ok(run)
 }
