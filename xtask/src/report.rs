@@ -20,6 +20,7 @@ use driveline_clunk::linear::calibration::{
 };
 use driveline_clunk::linear::dof19::{GearboxDetail, Table1, table1};
 use driveline_clunk::metrics::{ClunkMetrics, ImpactNature};
+use driveline_clunk::model::layout::LASH_NAMES;
 use driveline_clunk::model::parameter_sets::FITTED;
 use driveline_clunk::model::params::{ParameterSet, Params};
 use driveline_clunk::scenarios::{DRIVE_TORQUE, Event, Shape, TorqueEvent};
@@ -60,7 +61,6 @@ const TABLE5: [(f64, f64, f64, f64, f64, &str); 6] = [
     (50.0, 2.0, 31.0, 3100.0, 56.0, "0"),
 ];
 const LASHES: [&str; 4] = ["inputSpline.lash", "gear3.backlash", "finalDrive.backlash", "driveShaft.lash"];
-const LASH_NAMES: [&str; 4] = ["inputSpline", "gear3", "finalDrive", "driveShaft"];
 
 struct Impact {
     /// Time and trace index of the first sample in contact.

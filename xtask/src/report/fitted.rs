@@ -30,14 +30,6 @@ fn sig(x: f64) -> String {
     if x.abs() >= 1e5 { format!("{x:.3e}") } else { format!("{}", (x * 1e4).round() / 1e4) }
 }
 
-/// A number the fit's result file holds at the top level (a light read of
-/// the JSON its `render` writes, one key per line).
-fn result_number(text: &str, key: &str) -> Option<f64> {
-    let at = text.find(&format!("\n \"{key}\": "))?;
-    let rest = &text[at + key.len() + 6..];
-    rest[..rest.find([',', '\n'])?].trim().parse().ok()
-}
-
 /// Model over paper of Q1-Q3 per event (tip-in A, B, C, tip-out A, B, C).
 fn ratios(set: &SetRuns) -> Vec<[f64; 3]> {
     let paper: Vec<[f64; 3]> = TABLE3.iter().chain(TABLE4.iter()).map(|p| [p.0, p.1, p.2]).collect();
@@ -136,7 +128,12 @@ pub(super) fn section(default: &SetRuns, fitted: &SetRuns, damped: &Run) -> Valu
         .collect();
 
     // --- the fit ---
-    let result = std::fs::read_to_string(project_root().join(RESULT_FILE)).unwrap_or_default();
+    // The counts of cases and seconds its `render` wrote; none when the file is missing.
+    let result: serde_json::Value = std::fs::read_to_string(project_root().join(RESULT_FILE))
+        .ok()
+        .and_then(|text| serde_json::from_str(&text).ok())
+        .unwrap_or_default();
+    let result_number = |key: &str| result.get(key).and_then(serde_json::Value::as_f64);
 
     // --- residuals ---
     let (rd, rf) = (ratios(default), ratios(fitted));
@@ -212,8 +209,8 @@ pub(super) fn section(default: &SetRuns, fitted: &SetRuns, damped: &Run) -> Valu
         at_edge,
         modes,
         fit_file => FIT_FILE,
-        fit_cases => result_number(&result, "cases"),
-        fit_seconds => result_number(&result, "seconds"),
+        fit_cases => result_number("cases"),
+        fit_seconds => result_number("seconds"),
         result_file => RESULT_FILE.trim_start_matches("docs/paper/"),
         residuals_table => residuals.join("\n"),
         within_default => within(&rd),
