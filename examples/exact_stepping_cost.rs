@@ -11,7 +11,6 @@
 
 use std::time::Instant;
 
-use driveline_clunk::model::driveline::Inputs;
 use driveline_clunk::model::params::Params;
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
 use driveline_clunk::simulation::Simulation;
@@ -24,23 +23,8 @@ const EVENT_START: f64 = 0.1;
 /// The run from `sim`'s start as a master drives it; its wall time [s].
 fn drive(sim: &mut Simulation, ev: &TorqueEvent) -> f64 {
     let start = Instant::now();
-    for k in 0..(STOP / STEP).round() as usize {
-        let t = k as f64 * STEP;
-        let (u, du) = ev.torque(t);
-        sim.set_inputs(Inputs {
-            engine_torque: u,
-            engine_torque_rate: du,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
-        sim.advance_to(t + STEP).expect("the paper's events integrate");
-    }
+    ev.drive(sim, STEP, (STOP / STEP).round() as usize, |_| {}).expect("the paper's events integrate");
     start.elapsed().as_secs_f64()
-}
-
-fn fresh(p: &Params, ev: &TorqueEvent) -> Simulation {
-    Simulation::new(p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0))
 }
 
 fn median_and_range(mut v: Vec<f64>) -> String {
@@ -56,14 +40,14 @@ fn main() {
         let exact = Params { solver_method: Method::Exact, ..rk.clone() };
         let (mut t_rk, mut t_cold, mut t_warm, mut r_cold, mut r_warm) = (vec![], vec![], vec![], vec![], vec![]);
         for _ in 0..reps {
-            let a = drive(&mut fresh(&rk, &ev), &ev);
-            let mut sim = fresh(&exact, &ev);
+            let a = drive(&mut ev.simulation(&rk), &ev);
+            let mut sim = ev.simulation(&exact);
             let start = sim.snapshot();
             // Building the simulation is outside the timing, as for RK4(3).
             let cold = drive(&mut sim, &ev);
             sim.rewind(&start);
             let warm = drive(&mut sim, &ev);
-            let b = drive(&mut fresh(&rk, &ev), &ev);
+            let b = drive(&mut ev.simulation(&rk), &ev);
             let rk_mean = 0.5 * (a + b);
             t_rk.push(rk_mean * 1e3);
             t_cold.push(cold * 1e3);

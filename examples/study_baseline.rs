@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use driveline_clunk::model::driveline::Inputs;
 use driveline_clunk::model::params::Params;
+use driveline_clunk::scenarios::engine_inputs;
 use driveline_clunk::simulation::Simulation;
 
 const STEP: f64 = 1e-3;
@@ -78,13 +79,7 @@ fn main() -> Result<(), String> {
         let mut sim = Simulation::new(&params, 0.0, Inputs::constant(schedule[0].1, 0.0));
         for &(t, u, du) in &schedule {
             let now = sim.time();
-            sim.set_inputs(Inputs {
-                engine_torque: u,
-                engine_torque_rate: du,
-                road_drag: 0.0,
-                road_drag_rate: 0.0,
-                reference_time: now,
-            });
+            sim.set_inputs(engine_inputs(now, (u, du)));
             sim.advance_to(t + STEP).map_err(|e| format!("library: {e}"))?;
         }
         let o = sim.observe();

@@ -1,5 +1,10 @@
 //! The paper's engine-torque events (Figure 9, docs/model.md §10): tip-in −20 → 80 N·m
-//! and tip-out 80 → −20 N·m at about 2500 rpm in 3rd gear, in three shapes.
+//! and tip-out 80 → −20 N·m at about 2500 rpm in 3rd gear, in three shapes; and the
+//! runs of the library simulation under them, as a co-simulation master drives it.
+
+use crate::model::{Inputs, Params};
+use crate::simulation::Simulation;
+use crate::solver::SolverError;
 
 /// Time constant and rise time of shapes B and C [s].
 pub const SHAPE_TIME: f64 = 0.050;
@@ -69,6 +74,13 @@ impl Shape {
     }
 }
 
+/// The inputs a master sets at the start of a communication step at `t`: the
+/// engine torque and its rate (`torque`, as [`TorqueEvent::torque`] gives
+/// them), no road drag.
+pub fn engine_inputs(t: f64, (torque, rate): (f64, f64)) -> Inputs {
+    Inputs { engine_torque: torque, engine_torque_rate: rate, road_drag: 0.0, road_drag_rate: 0.0, reference_time: t }
+}
+
 /// A drive cycle of repeated clunks, each second a shape-B tip-in at 0.1 s and a
 /// shape-B tip-out at 0.6 s (the real-time benchmark's and test's cycle): the
 /// mean engine torque [N·m] and its rate [N·m/s] at `t`.
@@ -105,6 +117,31 @@ impl TorqueEvent {
         let (p, dp) = self.shape.progress(t - self.start);
         let span = self.final_torque() - self.initial_torque();
         (self.initial_torque() + span * p, span * dp)
+    }
+
+    /// The simulation under `params` at t = 0, at rest on the event's torque at 0.
+    pub fn simulation(&self, params: &Params) -> Simulation {
+        Simulation::new(params, 0.0, Inputs::constant(self.torque(0.0).0, 0.0))
+    }
+
+    /// Runs `sim` through `steps` communication steps of `dt` from t = 0 as the
+    /// FMU's co-simulation master does: the event's torque and its rate set at
+    /// the start of each step (at `k·dt`), then the step; `each_step` sees the
+    /// simulation after every step.
+    pub fn drive(
+        &self,
+        sim: &mut Simulation,
+        dt: f64,
+        steps: usize,
+        mut each_step: impl FnMut(&Simulation),
+    ) -> Result<(), SolverError> {
+        for k in 0..steps {
+            let t = k as f64 * dt;
+            sim.set_inputs(engine_inputs(t, self.torque(t)));
+            sim.advance_to(t + dt)?;
+            each_step(sim);
+        }
+        Ok(())
     }
 
     /// The event as an FMI cross-check input file (`<name>_in.csv`): a header

@@ -2,41 +2,21 @@
 //! state stays at fmi2LastSuccessfulTime, and restoring an earlier FMU state
 //! recovers the run.
 
-use std::ffi::CString;
+mod common;
 
-use driveline_clunk::fmu::GUID;
+use common::{Fmu, real_vr};
 use driveline_clunk::fmu::Instance;
 use driveline_clunk::fmu::exports::*;
 use driveline_clunk::fmu::types::*;
-use driveline_clunk::fmu::variables::{VARIABLES, VarType};
 use driveline_clunk::model::driveline::SPEED;
-
-use clunk_fmi2::conformance::recorder::{Log, callbacks};
-
-fn real_vr(name: &str) -> fmi2ValueReference {
-    VARIABLES.iter().find(|v| v.name == name && v.var_type() == VarType::Real).expect(name).vr
-}
 
 #[test]
 fn a_failed_step_is_discarded_and_an_earlier_state_recovers_the_run() {
-    let log = Box::new(Log::default());
-    let functions = callbacks(&log);
-    let guid = CString::new(GUID).unwrap();
+    let fmu = Fmu::new("failing");
+    fmu.initialise();
+    let (c, log) = (fmu.c, &fmu.log);
     let dt = 1e-3;
     unsafe {
-        let c = fmi2Instantiate(
-            c"failing".as_ptr(),
-            fmi2CoSimulation,
-            guid.as_ptr(),
-            c"".as_ptr(),
-            &functions,
-            fmi2False,
-            fmi2False,
-        );
-        assert!(!c.is_null());
-        assert_eq!(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), fmi2OK);
-        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
         for k in 0..10 {
             assert_eq!(fmi2DoStep(c, k as f64 * dt, dt, fmi2True), fmi2OK);
         }
@@ -69,6 +49,5 @@ fn a_failed_step_is_discarded_and_an_earlier_state_recovers_the_run() {
         assert_eq!(fmi2GetReal(c, speed.as_ptr(), 1, again.as_mut_ptr()), fmi2OK);
         assert_eq!(again[0].to_bits(), reference[0].to_bits(), "the recovered run continues as the first did");
         assert_eq!(fmi2FreeFMUstate(c, &mut saved), fmi2OK);
-        fmi2FreeInstance(c);
     }
 }

@@ -4,41 +4,11 @@
 //! nothing grows with the run. Counted, not timed: a timed test fails on a
 //! busy machine.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use driveline_clunk::model::{Inputs, Params};
-use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
+use driveline_clunk::scenarios::{Event, Shape, TorqueEvent, engine_inputs};
 use driveline_clunk::simulation::Simulation;
 
-/// Counts the heap allocations each thread makes.
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn allocations_on_this_thread() -> u64 {
-    ALLOCATIONS.with(|a| a.get())
-}
-
-// SAFETY: forwards to the system allocator and only counts.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|a| a.set(a.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|a| a.set(a.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: CountingAllocator = CountingAllocator;
+clunk_fmi2::counting_allocator!();
 
 /// Median of the first five cycles after the first, and of the last five.
 fn early_and_late(per_cycle: &[u64]) -> (u64, u64) {
@@ -81,14 +51,7 @@ fn a_minute_of_tip_in_tip_out_cycles() {
         let (rhs_before, allocations_before) = (sim.stats().rhs_evaluations, allocations_on_this_thread());
         for k in 0..steps_per_cycle {
             let t = (c * steps_per_cycle + k) as f64 * dt;
-            let (u, du) = engine_torque(t);
-            sim.set_inputs(Inputs {
-                engine_torque: u,
-                engine_torque_rate: du,
-                road_drag: 0.0,
-                road_drag_rate: 0.0,
-                reference_time: t,
-            });
+            sim.set_inputs(engine_inputs(t, engine_torque(t)));
             sim.advance_to(t + dt).expect("integration succeeds");
             let p_now = sim.net_power();
             work += 0.5 * (p_prev + p_now) * dt;

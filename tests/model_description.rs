@@ -1,6 +1,8 @@
 //! The generated modelDescription.xml, read back as an importer reads it, agrees
 //! with the variable table and with what the binary answers.
 
+mod common;
+
 use std::collections::{HashMap, HashSet};
 
 use driveline_clunk::fmu::variables::{Access, Causality, DERIVATIVES, STATES, VARIABLES, VarType};
@@ -111,7 +113,7 @@ fn every_scalar_variable_matches_the_table() {
 /// `fmi2GetNominalsOfContinuousStates` returns for the default parameters.
 #[test]
 fn state_nominals_match_the_binary() {
-    use clunk_fmi2::conformance::recorder::{Log, callbacks};
+    use common::Fmu;
     use driveline_clunk::fmu::exports::*;
     use driveline_clunk::fmu::types::*;
 
@@ -123,25 +125,13 @@ fn state_nominals_match_the_binary() {
         real.attribute("nominal").map(|x| x.parse().expect("a number"))
     };
 
-    let log = Box::new(Log::default());
-    let functions = callbacks(&log);
-    let guid = std::ffi::CString::new(GUID).unwrap();
     let n = STATES.len();
     let mut binary = vec![0.0; n];
-    unsafe {
-        let c = fmi2Instantiate(
-            c"nominals".as_ptr(),
-            fmi2ModelExchange,
-            guid.as_ptr(),
-            c"".as_ptr(),
-            &functions,
-            fmi2False,
-            fmi2False,
-        );
-        assert!(!c.is_null());
-        assert_eq!(fmi2GetNominalsOfContinuousStates(c, binary.as_mut_ptr(), n), fmi2OK);
-        fmi2FreeInstance(c);
-    }
+    let fmu = Fmu::instantiate("nominals", fmi2ModelExchange, false);
+    fmu.ok(
+        unsafe { fmi2GetNominalsOfContinuousStates(fmu.c, binary.as_mut_ptr(), n) },
+        "fmi2GetNominalsOfContinuousStates",
+    );
     for (state, expected) in STATES.iter().zip(&binary) {
         // Written with `{:?}`, the shortest text that reads back to the same f64.
         assert_eq!(nominal_of(state), Some(*expected), "{state}");

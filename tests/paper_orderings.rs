@@ -4,9 +4,8 @@
 //! nothing here is tuned to the paper. `cargo xtask report` prints the values.
 
 use driveline_clunk::metrics::ClunkMetrics;
-use driveline_clunk::model::{Inputs, Params};
+use driveline_clunk::model::Params;
 use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
-use driveline_clunk::simulation::Simulation;
 
 const START: f64 = 0.1;
 /// Long enough for the surge-driven re-impacts (up to ~0.3 s after the event).
@@ -19,20 +18,9 @@ fn metrics(p: &Params, event: Event, shape: Shape) -> ClunkMetrics {
     let mut p = p.clone();
     p.clunk_window_start = START;
     let ev = TorqueEvent::new(event, shape, START);
-    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    let mut sim = ev.simulation(&p);
     let dt = 1e-3;
-    for k in 0..((START + AFTER) / dt).round() as usize {
-        let t = k as f64 * dt;
-        let (u, du) = ev.torque(t);
-        sim.set_inputs(Inputs {
-            engine_torque: u,
-            engine_torque_rate: du,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
-        sim.advance_to(t + dt).expect("integration succeeds");
-    }
+    ev.drive(&mut sim, dt, ((START + AFTER) / dt).round() as usize, |_| {}).expect("integration succeeds");
     sim.observe().metrics
 }
 

@@ -5,30 +5,18 @@
 use driveline_clunk::linear;
 use driveline_clunk::model::driveline::SPEED;
 use driveline_clunk::model::{ContactModel, Inputs, Params};
-use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
+use driveline_clunk::scenarios::{Event, Shape, TorqueEvent, engine_inputs};
 use driveline_clunk::simulation::{Observation, Simulation};
 
 const EVENT_START: f64 = 0.05;
 
 /// Runs `event` on the library simulation with communication step `dt` until `stop`.
 fn run(p: &Params, event: &TorqueEvent, dt: f64, stop: f64) -> (Simulation, Vec<Observation>) {
-    let (t0, _) = event.torque(0.0);
-    let mut sim = Simulation::new(p, 0.0, Inputs::constant(t0, 0.0));
+    let mut sim = event.simulation(p);
     let mut out = vec![sim.observe()];
-    let n = (stop / dt).round() as usize;
-    for k in 0..n {
-        let t = k as f64 * dt;
-        let (u, du) = event.torque(t);
-        sim.set_inputs(Inputs {
-            engine_torque: u,
-            engine_torque_rate: du,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
-        sim.advance_to(t + dt).expect("integration succeeds");
-        out.push(sim.observe());
-    }
+    event
+        .drive(&mut sim, dt, (stop / dt).round() as usize, |sim| out.push(sim.observe()))
+        .expect("integration succeeds");
     (sim, out)
 }
 
@@ -44,32 +32,22 @@ fn tip_in_b() -> TorqueEvent {
 fn energy_balance_without_friction() {
     let p = Params { clutch_h1: 0.0, clutch_h2: 0.0, tolerance: 1e-9, ..Params::default() };
     let ev = tip_in_b();
-    let (t0, _) = ev.torque(0.0);
-    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(t0, 0.0));
+    let mut sim = ev.simulation(&p);
     let e0 = sim.stored_energy();
     let dt = 2e-6;
     let mut work = 0.0;
     let mut engine_work = 0.0;
     let mut p_prev = sim.net_power();
     let mut pe_prev = sim.observe().loads.engine_torque * sim.state()[SPEED];
-    for k in 0..(0.25 / dt) as usize {
-        let t = k as f64 * dt;
-        let (u, du) = ev.torque(t);
-        sim.set_inputs(Inputs {
-            engine_torque: u,
-            engine_torque_rate: du,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
-        sim.advance_to(t + dt).unwrap();
+    ev.drive(&mut sim, dt, (0.25 / dt) as usize, |sim| {
         let p_now = sim.net_power();
         let pe_now = sim.observe().loads.engine_torque * sim.state()[SPEED];
         work += 0.5 * (p_prev + p_now) * dt;
         engine_work += 0.5 * (pe_prev + pe_now) * dt;
         p_prev = p_now;
         pe_prev = pe_now;
-    }
+    })
+    .unwrap();
     assert!(sim.observe().impacts.count[2] > 0, "the run must cross the lashes");
     let de = sim.stored_energy() - e0;
     // Trapezoidal quadrature at 2 µs of a power with kinks at the contact
@@ -229,14 +207,7 @@ fn the_stability_step_limit_replaces_rejected_steps() {
     free.solver.h_max = f64::INFINITY;
     for k in 0..(stop / 1e-3).round() as usize {
         let t = k as f64 * 1e-3;
-        let (u, du) = ev.torque(t);
-        free.set_inputs(Inputs {
-            engine_torque: u,
-            engine_torque_rate: du,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
+        free.set_inputs(engine_inputs(t, ev.torque(t)));
         free.advance_to(t + 1e-3).expect("integration succeeds");
         free_trace.push(free.observe());
     }

@@ -6,7 +6,7 @@ use super::*;
 use crate::model::driveline::{DRIVE_SHAFT, FINAL_DRIVE, GEAR3, INPUT_SPLINE};
 use crate::model::layout::LASH_ELEMENTS;
 use crate::model::params::REAL_TIME_STEP;
-use crate::scenarios::{Event, Shape, TorqueEvent};
+use crate::scenarios::{Event, Shape, TorqueEvent, engine_inputs};
 use clunk_fmi2::fnv;
 
 /// The xtask scenarios' timing: the event at 0.1 s, 0.5 s after it, 1 ms
@@ -19,21 +19,9 @@ const STEP: f64 = 1e-3;
 /// set at the start of each communication step, then one step.
 fn run(params: &Params, event: &TorqueEvent, mut each_step: impl FnMut(&Simulation)) -> Simulation {
     let p = Params { clunk_window_start: event.start, ..params.clone() };
-    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(event.torque(0.0).0, 0.0));
+    let mut sim = event.simulation(&p);
     each_step(&sim);
-    for k in 0..(STOP / STEP).round() as usize {
-        let t = k as f64 * STEP;
-        let (u, du) = event.torque(t);
-        sim.set_inputs(Inputs {
-            engine_torque: u,
-            engine_torque_rate: du,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
-        sim.advance_to(t + STEP).expect("the paper's events integrate");
-        each_step(&sim);
-    }
+    event.drive(&mut sim, STEP, (STOP / STEP).round() as usize, each_step).expect("the paper's events integrate");
     sim
 }
 
@@ -166,23 +154,13 @@ fn a_contact_pushes_and_never_pulls() {
         let p = element_dampers(contact_model);
         for event in [Event::TipIn, Event::TipOut] {
             let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
-            let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+            let mut sim = ev.simulation(&p);
             // 5 µs samples: a damper of 20 % of critical would pull over the last
             // 2 zeta / pi = 13 % of a contact, 10 µs or more of a 0.1 ms pulse.
             let dt: f64 = 5e-6;
             let mut worst = [0.0_f64; 4];
             let mut in_contact = [0u32; 4];
-            for k in 0..(0.25 / dt).round() as usize {
-                let t = k as f64 * dt;
-                let (u, du) = ev.torque(t);
-                sim.set_inputs(Inputs {
-                    engine_torque: u,
-                    engine_torque_rate: du,
-                    road_drag: 0.0,
-                    road_drag_rate: 0.0,
-                    reference_time: t,
-                });
-                sim.advance_to(t + dt).expect("integrates");
+            ev.drive(&mut sim, dt, (0.25 / dt).round() as usize, |sim| {
                 let o = sim.observe();
                 for (l, &e) in LASH_ELEMENTS.iter().enumerate() {
                     let flank = f64::from(o.contact[l].as_i32());
@@ -191,7 +169,8 @@ fn a_contact_pushes_and_never_pulls() {
                         worst[l] = worst[l].min(flank * o.loads.element[e]);
                     }
                 }
-            }
+            })
+            .expect("integrates");
             println!(
                 "{contact_model:?} {event:?}: most pulling load per lash {worst:?} (samples in contact {in_contact:?})"
             );
@@ -225,7 +204,7 @@ fn energy_balance_with_contact_dampers_on_the_modal_matrix() {
 
 fn energy_balance(p: Params) {
     let ev = TorqueEvent::new(Event::TipIn, Shape::Ramp, 0.05);
-    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    let mut sim = ev.simulation(&p);
     let e0 = sim.stored_energy();
     let dt = 2e-6;
     let (mut work, mut engine_work, mut dissipated) = (0.0, 0.0, 0.0);
@@ -235,23 +214,14 @@ fn energy_balance(p: Params) {
         (sim.net_power(), o.loads.engine_torque * o.speed[0], damping)
     };
     let mut before = power(&sim);
-    for k in 0..(0.25 / dt) as usize {
-        let t = k as f64 * dt;
-        let (u, du) = ev.torque(t);
-        sim.set_inputs(Inputs {
-            engine_torque: u,
-            engine_torque_rate: du,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
-        sim.advance_to(t + dt).expect("integrates");
-        let now = power(&sim);
+    ev.drive(&mut sim, dt, (0.25 / dt) as usize, |sim| {
+        let now = power(sim);
         work += 0.5 * (before.0 + now.0) * dt;
         engine_work += 0.5 * (before.1 + now.1) * dt;
         dissipated += 0.5 * (before.2 + now.2) * dt;
         before = now;
-    }
+    })
+    .expect("integrates");
     assert!(sim.observe().impacts.count[FINAL_DRIVE] > 0, "the run must cross the lashes");
     let de = sim.stored_energy() - e0;
     // Trapezoidal quadrature at 2 µs of a power with kinks at the switches, and
@@ -272,16 +242,9 @@ fn energy_balance(p: Params) {
 fn first_pulse(p: &Params, event: Event) -> (f64, f64) {
     let ev = TorqueEvent::new(event, Shape::Ramp, EVENT_START);
     let p = Params { clunk_window_start: ev.start, ..p.clone() };
-    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    let mut sim = ev.simulation(&p);
     let set = |sim: &mut Simulation, t: f64| {
-        let (u, du) = ev.torque(t);
-        sim.set_inputs(Inputs {
-            engine_torque: u,
-            engine_torque_rate: du,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
+        sim.set_inputs(engine_inputs(t, ev.torque(t)));
     };
     let mut t = 0.0;
     loop {
@@ -382,17 +345,10 @@ fn a_slip_from_sticking_at_the_capacity_does_not_chatter() {
         ..Params::default()
     };
     let ev = TorqueEvent::new(Event::TipIn, Shape::Ramp, EVENT_START);
-    let mut sim = Simulation::new(&p, 0.0, Inputs::constant(ev.torque(0.0).0, 0.0));
+    let mut sim = ev.simulation(&p);
     for k in 0..(STOP / STEP).round() as usize {
         let t = k as f64 * STEP;
-        let (torque, rate) = ev.torque(t);
-        sim.set_inputs(Inputs {
-            engine_torque: torque,
-            engine_torque_rate: rate,
-            road_drag: 0.0,
-            road_drag_rate: 0.0,
-            reference_time: t,
-        });
+        sim.set_inputs(engine_inputs(t, ev.torque(t)));
         sim.advance_to((k + 1) as f64 * STEP).unwrap_or_else(|e| panic!("step {k}: {e}"));
     }
 }

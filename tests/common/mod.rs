@@ -112,6 +112,29 @@ impl Fmu {
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
         unsafe { fmi2DoStep(self.c, t, h, fmi2True) }
     }
+
+    /// The instance's FMU state, serialised (`fmi2GetFMUstate`, then `fmi2SerializeFMUstate`).
+    pub fn serialized(&self) -> Vec<u8> {
+        let mut state: fmi2FMUstate = std::ptr::null_mut();
+        let mut size = 0usize;
+        self.ok(unsafe { fmi2GetFMUstate(self.c, &mut state) }, "fmi2GetFMUstate");
+        self.ok(unsafe { fmi2SerializedFMUstateSize(self.c, state, &mut size) }, "fmi2SerializedFMUstateSize");
+        let mut bytes = vec![0u8; size];
+        let status = unsafe { fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr() as *mut fmi2Byte, size) };
+        self.ok(status, "fmi2SerializeFMUstate");
+        self.ok(unsafe { fmi2FreeFMUstate(self.c, &mut state) }, "fmi2FreeFMUstate");
+        bytes
+    }
+
+    /// Sets the serialised FMU state `bytes` (`fmi2DeSerializeFMUstate`, then `fmi2SetFMUstate`).
+    pub fn restore(&self, bytes: &[u8]) {
+        let mut state: fmi2FMUstate = std::ptr::null_mut();
+        let status =
+            unsafe { fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut state) };
+        self.ok(status, "fmi2DeSerializeFMUstate");
+        self.ok(unsafe { fmi2SetFMUstate(self.c, state) }, "fmi2SetFMUstate");
+        self.ok(unsafe { fmi2FreeFMUstate(self.c, &mut state) }, "fmi2FreeFMUstate");
+    }
 }
 
 impl Drop for Fmu {
