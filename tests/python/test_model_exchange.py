@@ -9,10 +9,10 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy.util import read_csv
+from torque_events import RAMP_START as EVENT_START  # where the torque events of the input files begin
+from torque_events import STOP_TIME
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "docs" / "paper" / "scenarios"
-EVENT_START = 0.1  # s, where the torque events of the input files begin
-STOP_TIME = 0.6  # s
 # The engine-referred speeds the paper plots (its Figure 7): the engine's, and
 # the differential's referred through both ratios.
 REFERRED_SPEEDS = ("speed.engine", "speedReferred.differential")

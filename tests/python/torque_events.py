@@ -5,15 +5,19 @@ Shared by the pytest suite and the co-simulation master scripts, which run as
 separate processes and import this file from their own directory.
 """
 
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-COAST_TORQUE = -20.0  # N·m, closed throttle at about 2500 rpm
-DRIVE_TORQUE = 80.0  # N·m, part throttle at about 2500 rpm
-RAMP_START = 0.1  # s
-RAMP_DURATION = 0.050  # s
-STOP_TIME = 0.6  # s
+# The paper's events as the library defines them (`cargo xtask scenarios` writes the table).
+PAPER_EVENTS = json.loads((Path(__file__).resolve().parents[2] / "docs" / "paper" / "scenarios" / "events.json").read_text())
+COAST_TORQUE: float = PAPER_EVENTS["coast_torque"]  # N·m, closed throttle at about 2500 rpm
+DRIVE_TORQUE: float = PAPER_EVENTS["drive_torque"]  # N·m, part throttle at about 2500 rpm
+RAMP_START: float = PAPER_EVENTS["start"]  # s
+RAMP_DURATION: float = PAPER_EVENTS["shape_time"]  # s, shape B's ramp
+STOP_TIME: float = PAPER_EVENTS["stop"]  # s
 OUTPUT_INTERVAL = 1e-3  # s, also the masters' communication step
 
 # What the master scripts report, at the start of the ramp and at the end.

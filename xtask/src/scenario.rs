@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use driveline_clunk::scenarios::{Event, Shape, TorqueEvent};
+use driveline_clunk::scenarios::{COAST_TORQUE, DRIVE_TORQUE, Event, SHAPE_TIME, Shape, TorqueEvent};
 
 use crate::importer::{Fmu, Instance};
 
@@ -196,10 +196,30 @@ pub const INPUT_FILES_DIR: &str = "docs/paper/scenarios";
 /// linearly, it is within 5e-3 N·m of the exponential.
 pub const INPUT_FILE_SAMPLE: f64 = 1e-3;
 
+/// The table of the paper's events the Python tests and studies read (they run
+/// in their own processes, without the library): the torques and the shapes'
+/// time of `driveline_clunk::scenarios`, when the events start and end, their names.
+fn events_json() -> String {
+    let names: Vec<String> = [Event::TipIn, Event::TipOut]
+        .into_iter()
+        .flat_map(|e| [Shape::Step, Shape::Ramp, Shape::Exponential].map(|s| TorqueEvent::new(e, s, LEAD_TIME).name()))
+        .collect();
+    let table = serde_json::json!({
+        "coast_torque": COAST_TORQUE,
+        "drive_torque": DRIVE_TORQUE,
+        "shape_time": SHAPE_TIME,
+        "start": LEAD_TIME,
+        "stop": LEAD_TIME + AFTER_EVENT,
+        "events": names,
+    });
+    serde_json::to_string_pretty(&table).expect("a JSON value always serialises") + "\n"
+}
+
 /// The six events of the paper (tip-in, tip-out; shapes A, B, C) as
-/// `<name>_in.csv`, covering `LEAD_TIME + AFTER_EVENT`.
+/// `<name>_in.csv`, covering `LEAD_TIME + AFTER_EVENT`, and their table
+/// `events.json`.
 pub fn input_files() -> Vec<(String, String)> {
-    let mut files = Vec::new();
+    let mut files = vec![("events.json".to_string(), events_json())];
     for event in [Event::TipIn, Event::TipOut] {
         for shape in [Shape::Step, Shape::Ramp, Shape::Exponential] {
             let ev = TorqueEvent::new(event, shape, LEAD_TIME);

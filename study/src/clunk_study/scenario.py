@@ -12,18 +12,24 @@ breakpoints are communication points.
 from __future__ import annotations
 
 import csv
+import json
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
 
-# Paper events (Figure 9): coast and drive mean torques [N.m], the rise time of
-# the ramp and the time constant of the exponential [s].
-COAST_TORQUE = -20.0
-DRIVE_TORQUE = 80.0
-SHAPE_TIME = 0.050
-EVENT_NAMES = tuple(f"{e}_{s}" for e in ("tipin", "tipout") for s in "ABC")
+# Paper events (Figure 9), as the library defines them (`cargo xtask scenarios`
+# writes the table): coast and drive mean torques [N.m], the rise time of the
+# ramp and the time constant of the exponential [s], where the events start and
+# end when a study does not say [s], their names.
+PAPER_EVENTS = json.loads((Path(__file__).resolve().parents[3] / "docs" / "paper" / "scenarios" / "events.json").read_text())
+COAST_TORQUE: float = PAPER_EVENTS["coast_torque"]
+DRIVE_TORQUE: float = PAPER_EVENTS["drive_torque"]
+SHAPE_TIME: float = PAPER_EVENTS["shape_time"]
+PAPER_EVENT_START: float = PAPER_EVENTS["start"]
+PAPER_STOP_TIME: float = PAPER_EVENTS["stop"]
+EVENT_NAMES: tuple[str, ...] = tuple(PAPER_EVENTS["events"])
 
 
 @dataclass(frozen=True)

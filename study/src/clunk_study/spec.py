@@ -11,7 +11,7 @@ from pathlib import Path
 
 from clunk_study.errors import Problem, StudyError
 from clunk_study.model import ModelDescription, Variable
-from clunk_study.scenario import EVENT_NAMES, PaperEvent, read_input_file
+from clunk_study.scenario import EVENT_NAMES, PAPER_EVENT_START, PAPER_STOP_TIME, PaperEvent, read_input_file
 from clunk_study.system import DEFAULT_SSD, SystemDescription
 from clunk_study.system_runner import COUPLINGS
 from clunk_study.tomlsource import KeyLines
@@ -19,9 +19,6 @@ from clunk_study.tomlsource import KeyLines
 DESIGN_KINDS = ("grid", "monte-carlo", "latin-hypercube", "cases")
 DISTRIBUTIONS = ("uniform", "normal", "triangular")
 PEAK_KINDS = ("max", "min", "absmax")
-# Where the paper's events start and end when a study does not say [s].
-PAPER_EVENT_START = 0.1
-PAPER_STOP_TIME = 0.6
 DEFAULT_STEP = 1e-3
 # Outputs collected when a study names none.
 DEFAULT_OUTPUTS = ("clunk.Q1", "clunk.Q2", "clunk.Q3", "clunk.Q4", "clunk.impacts")
