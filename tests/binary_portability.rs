@@ -3,6 +3,9 @@
 //! (tests/run-all.sh builds it first) and inspects the binary with binutils,
 //! independently of the ELF reader `cargo xtask fmu` reports the same with.
 
+#[path = "common/fmi2_functions.rs"]
+mod fmi2_functions;
+
 use std::collections::BTreeSet;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -12,54 +15,6 @@ const FMU: &str = "target/fmu/DrivelineClunk.fmu";
 const BINARY: &str = "binaries/linux64/DrivelineClunk.so";
 /// manylinux2014: RHEL 7, Ubuntu 14.04, Debian 8 and everything newer.
 const GLIBC_FLOOR: [u32; 2] = [2, 17];
-
-/// The 44 functions of the FMI 2.0 headers (common, Model Exchange, Co-Simulation).
-const FMI2_FUNCTIONS: [&str; 44] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2EnterEventMode",
-    "fmi2NewDiscreteStates",
-    "fmi2EnterContinuousTimeMode",
-    "fmi2CompletedIntegratorStep",
-    "fmi2SetTime",
-    "fmi2SetContinuousStates",
-    "fmi2GetDerivatives",
-    "fmi2GetEventIndicators",
-    "fmi2GetContinuousStates",
-    "fmi2GetNominalsOfContinuousStates",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
 
 /// The packaged binary, unpacked to a file of its own for the tools; None
 /// (and a note) when no FMU has been built.
@@ -141,7 +96,7 @@ fn the_fmi2_functions_are_the_only_exports() {
         .lines()
         .filter_map(|l| l.split_whitespace().last().map(str::to_string))
         .collect();
-    let standard: BTreeSet<String> = FMI2_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    let standard: BTreeSet<String> = fmi2_functions::NAMES.iter().map(|s| s.to_string()).collect();
     let extra: Vec<&String> = exported.difference(&standard).collect();
     let missing: Vec<&String> = standard.difference(&exported).collect();
     assert!(extra.is_empty(), "exported besides the FMI 2.0 functions: {extra:?}");

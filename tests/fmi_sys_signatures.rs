@@ -10,6 +10,9 @@
 
 #![allow(non_snake_case)]
 
+#[path = "common/fmi2_functions.rs"]
+mod fmi2_functions;
+
 use driveline_clunk::fmu::exports as fmu;
 use driveline_clunk::fmu::types as ours;
 use fmi_sys::fmi2 as std_fmi2;
@@ -104,54 +107,6 @@ unsafe extern "C" fn new_discrete_states_with_standard_event_info(
     // SAFETY: same arguments; the two event-info structs have one layout.
     unsafe { exported(c, fmi2eventInfo.cast()) }
 }
-
-/// Every exported name, as the standard spells it.
-const FMI2_FUNCTION_NAMES: [&str; 44] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2EnterEventMode",
-    "fmi2NewDiscreteStates",
-    "fmi2EnterContinuousTimeMode",
-    "fmi2CompletedIntegratorStep",
-    "fmi2SetTime",
-    "fmi2SetContinuousStates",
-    "fmi2GetDerivatives",
-    "fmi2GetEventIndicators",
-    "fmi2GetContinuousStates",
-    "fmi2GetNominalsOfContinuousStates",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
 
 // --- the scalar types: identity functions compile only for identical types ------------
 
@@ -378,7 +333,7 @@ fn the_shared_library_exports_all_44_functions() {
         ("fmi2GetStringStatus", binding.fmi2GetStringStatus.is_ok()),
     ];
     let names: Vec<&str> = resolved.iter().map(|(n, _)| *n).collect();
-    assert_eq!(names, FMI2_FUNCTION_NAMES, "the checked list is the standard's list");
+    assert_eq!(names, fmi2_functions::NAMES, "the checked list is the standard's list");
     let missing: Vec<&str> = resolved.iter().filter(|(_, ok)| !ok).map(|(n, _)| *n).collect();
     assert!(missing.is_empty(), "{} does not export {missing:?}", path.display());
 }
