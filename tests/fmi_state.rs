@@ -8,48 +8,16 @@
 
 #![allow(non_snake_case, non_upper_case_globals)]
 
-use std::ffi::CString;
+mod common;
+
 use std::ptr::null_mut;
 
-use driveline_clunk::fmu::GUID;
+use common::{Fmu, int_vr, real_vr};
 use driveline_clunk::fmu::exports::*;
 use driveline_clunk::fmu::types::*;
 use driveline_clunk::fmu::variables::{Causality, VARIABLES, VarType};
 
-use clunk_fmi2::conformance::recorder::{Log, callbacks};
-
 // --- one instance --------------------------------------------------------------------
-
-struct Fmu {
-    c: fmi2Component,
-    log: Box<Log>,
-}
-
-// SAFETY: an instance is used by one thread at a time, which FMI 2.0 allows
-// (it only forbids concurrent calls on the same instance).
-unsafe impl Send for Fmu {}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        unsafe { fmi2FreeInstance(self.c) };
-    }
-}
-
-fn real_vr(name: &str) -> fmi2ValueReference {
-    VARIABLES
-        .iter()
-        .find(|v| v.name == name && v.var_type() == VarType::Real)
-        .unwrap_or_else(|| panic!("no Real {name}"))
-        .vr
-}
-
-fn int_vr(name: &str) -> fmi2ValueReference {
-    VARIABLES
-        .iter()
-        .find(|v| v.name == name && v.var_type() == VarType::Integer)
-        .unwrap_or_else(|| panic!("no Integer {name}"))
-        .vr
-}
 
 fn outputs_of(var_type: VarType) -> Vec<fmi2ValueReference> {
     VARIABLES.iter().filter(|v| v.causality == Causality::Output && v.var_type() == var_type).map(|v| v.vr).collect()
@@ -95,26 +63,6 @@ const TIP_IN_START: f64 = 5e-3;
 const TIP_IN_RAMP: f64 = 10e-3;
 
 impl Fmu {
-    fn new(name: &str) -> Fmu {
-        let log = Box::new(Log::default());
-        let functions = callbacks(&log);
-        let name = CString::new(name).expect("no NUL");
-        let guid = CString::new(GUID).expect("no NUL");
-        let c = unsafe {
-            fmi2Instantiate(
-                name.as_ptr(),
-                fmi2CoSimulation,
-                guid.as_ptr(),
-                c"".as_ptr(),
-                &functions,
-                fmi2False,
-                fmi2False,
-            )
-        };
-        assert!(!c.is_null(), "fmi2Instantiate: {:?}", log.lock().unwrap());
-        Fmu { c, log }
-    }
-
     /// Instantiated with `setup`'s parameters and initialised at t = 0.
     fn initialised(name: &str, setup: Setup) -> Fmu {
         let fmu = Fmu::new(name);
@@ -131,10 +79,6 @@ impl Fmu {
         fmu.ok(unsafe { fmi2EnterInitializationMode(fmu.c) }, "fmi2EnterInitializationMode");
         fmu.ok(unsafe { fmi2ExitInitializationMode(fmu.c) }, "fmi2ExitInitializationMode");
         fmu
-    }
-
-    fn ok(&self, status: fmi2Status, what: &str) {
-        assert_eq!(status, fmi2OK, "{what}: {:?}", self.log.lock().unwrap());
     }
 
     fn time(&self) -> f64 {
