@@ -11,6 +11,7 @@
 //! - `ssp`        the closed loop DrivelineClunk + EngineEcu as SSP 1.0 archives, one per anti-jerk mode
 //! - `cosim`      the co-simulation master: the closed loop through the FMI ABI, per anti-jerk mode
 
+mod archive;
 mod bench;
 mod binaries;
 mod calibrate;

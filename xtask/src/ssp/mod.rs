@@ -31,10 +31,8 @@
 
 pub mod ssd;
 
-use std::io::{Read, Write};
+use std::io::Read;
 use std::path::{Path, PathBuf};
-
-use zip::write::SimpleFileOptions;
 
 use crate::fmu::{self, project_root};
 use crate::importer::{Causality, ModelDescription, Value};
@@ -297,18 +295,7 @@ pub fn write(driveline_fmu: &Path, ecu_fmu: &Path, variant: Variant, out: &Path)
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
     }
-    let file = std::fs::File::create(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let opts = SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .last_modified_time(zip::DateTime::default())
-        .unix_permissions(0o644);
-    for (name, bytes) in entries {
-        zip.start_file(name.as_str(), opts).map_err(|e| format!("zip {name}: {e}"))?;
-        zip.write_all(&bytes).map_err(|e| format!("zip {name}: {e}"))?;
-    }
-    zip.finish().map_err(|e| format!("finishing {}: {e}", out.display()))?;
-    Ok(())
+    crate::archive::write(out, &entries)
 }
 
 #[cfg(test)]
