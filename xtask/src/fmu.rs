@@ -15,11 +15,8 @@
 //! functions), in the FMI 3.0 platform folders, with its 3.0 model
 //! description and the icon in `terminalsAndIcons/`.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-use zip::write::SimpleFileOptions;
 
 use crate::binaries::{self, Platforms};
 use crate::{platform, toolchain};
@@ -164,19 +161,9 @@ fn package(fmu: &FmuCrate, platforms: Platforms) -> Result<Vec<PathBuf>, String>
     Ok(written)
 }
 
-/// Writes the entries, in order, into a reproducible zip at `out`.
+/// Writes the entries, in order, into a reproducible archive at `out`.
 fn write_archive(out: &Path, entries: Vec<(String, Vec<u8>)>) -> Result<PathBuf, String> {
     std::fs::create_dir_all(out.parent().expect("has a parent")).map_err(|e| e.to_string())?;
-    let file = std::fs::File::create(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let opts = SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .last_modified_time(zip::DateTime::default())
-        .unix_permissions(0o644);
-    for (name, bytes) in entries {
-        zip.start_file(name.as_str(), opts).map_err(|e| format!("zip {name}: {e}"))?;
-        zip.write_all(&bytes).map_err(|e| format!("zip {name}: {e}"))?;
-    }
-    zip.finish().map_err(|e| format!("finishing {}: {e}", out.display()))?;
+    crate::archive::write(out, &entries)?;
     Ok(out.to_path_buf())
 }
