@@ -10,10 +10,10 @@
 //! The archives are reproducible: fixed entry order, fixed timestamps
 //! (1980-01-01, the zip epoch) and fixed permissions.
 //!
-//! DrivelineClunk also has an FMI 3.0 edition, `target/fmu/fmi3/DrivelineClunk.fmu`:
-//! the same binaries (the library exports the `fmi2*` and the `fmi3*`
-//! functions), in the FMI 3.0 platform folders, with its 3.0 model
-//! description and the icon in `terminalsAndIcons/`.
+//! Both FMUs also have an FMI 3.0 edition, `target/fmu/fmi3/DrivelineClunk.fmu`
+//! and `target/fmu/fmi3/EngineEcu.fmu`: the same binaries (each library
+//! exports the `fmi2*` and the `fmi3*` functions), in the FMI 3.0 platform
+//! folders, with its 3.0 model description and the icon in `terminalsAndIcons/`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -41,7 +41,7 @@ pub const ENGINE_ECU: FmuCrate =
 pub const ALL: [&FmuCrate; 2] = [&DRIVELINE, &ENGINE_ECU];
 /// The FMUs with an FMI 3.0 edition: their `<lib>_files` also write
 /// `fmi3/modelDescription.xml`.
-pub const FMI3_EDITIONS: [&FmuCrate; 1] = [&DRIVELINE];
+pub const FMI3_EDITIONS: [&FmuCrate; 2] = [&DRIVELINE, &ENGINE_ECU];
 
 pub fn project_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the project").to_path_buf()

@@ -1,5 +1,6 @@
 //! EngineEcu as an FMU: the engine and its control unit served through the
-//! shared FMI 2.0 layer (`clunk_fmi2`), Co-Simulation only. This module holds
+//! shared FMI 2.0 layer (`clunk_fmi2`) and the FMI 3.0 layer over it
+//! (`clunk_fmi3`), Co-Simulation only. This module holds
 //! only what is the model's own: its description, its variable table, how the
 //! inputs reach it, and how it is written into an FMU state.
 
@@ -153,6 +154,18 @@ impl Model for EngineEcuFmu {
 pub mod exports {
     #![allow(non_snake_case, clippy::missing_safety_doc)]
     clunk_fmi2::export_fmi2!(super::EngineEcuFmu);
+}
+
+/// The FMI 3.0 functions of EngineEcu, under their standard names (the
+/// `fmi3` prefix keeps them apart from the FMI 2.0 ones in the same library).
+pub mod exports_fmi3 {
+    #![allow(non_snake_case, clippy::missing_safety_doc)]
+    clunk_fmi3::export_fmi3!(super::EngineEcuFmu);
+}
+
+/// `modelDescription.xml` of EngineEcu's FMI 3.0 edition.
+pub fn model_description_fmi3_xml() -> String {
+    clunk_fmi3::model_description::xml::<EngineEcuFmu>()
 }
 
 /// `modelDescription.xml` of EngineEcu.

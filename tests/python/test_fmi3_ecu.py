@@ -1,0 +1,120 @@
+"""EngineEcu's FMI 3.0 edition as fmpy sees it: its validation, its variables
+against the FMI 2.0 edition's, and a tip-in in Co-Simulation, in each
+anti-jerk mode, against the FMI 2.0 run of the same binary code."""
+
+import os
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from conftest import REPO_ROOT
+from fmpy.validation import validate_fmu
+
+DEFAULT_FMU2 = REPO_ROOT / "target" / "fmu" / "EngineEcu.fmu"
+DEFAULT_FMU3 = REPO_ROOT / "target" / "fmu" / "fmi3" / "EngineEcu.fmu"
+OUTPUTS = (
+    "engineTorque",
+    "ecu.torqueRequest",
+    "antiJerk.deltaTorque",
+    "engine.combustionDelay",
+    "ecu.tasks",
+    "ecu.requestClamped",
+)
+MODES = {"off": 0, "shaping": 1, "damping": 2, "both": 3}
+STEP = 1e-3  # s, the model description's default step
+EVENT_START = 0.1  # s
+ENGINE_SPEED = 2500.0 * np.pi / 30.0  # rad/s, the inputs' start value
+GEAR_RATIO = 5.2
+
+
+def archive(variable: str, default: Path) -> Path:
+    configured = os.environ.get(variable)
+    path = Path(configured).resolve() if configured else default
+    if not path.is_file():
+        pytest.fail(f"{path} does not exist: build it with `cargo xtask fmu` or set {variable}", pytrace=False)
+    return path
+
+
+@pytest.fixture(scope="session")
+def ecu2_path() -> Path:
+    return archive("ENGINE_ECU_FMU", DEFAULT_FMU2)
+
+
+@pytest.fixture(scope="session")
+def ecu3_path() -> Path:
+    return archive("ENGINE_ECU_FMU3", DEFAULT_FMU3)
+
+
+def tip_in() -> np.ndarray:
+    """Tip-in A (−20 → 80 N·m at 0.1 s) with a 12 Hz surge of the engine
+    speed from the event on, so that surge damping has something to act on.
+    Sampled at every communication point: fmpy sets each input at the step's
+    start, the same in both editions."""
+    time = np.round(np.arange(0.0, 0.6 + STEP / 2, STEP), 9)
+    demand = np.where(time >= EVENT_START, 80.0, -20.0)
+    surge = np.where(time >= EVENT_START, 8.0 * np.sin(2 * np.pi * 12.0 * (time - EVENT_START)), 0.0)
+    signals = np.zeros(
+        len(time), dtype=[("time", float), ("driver.torqueDemand", float), ("speed.engine", float), ("speed.wheels", float)]
+    )
+    signals["time"] = time
+    signals["driver.torqueDemand"] = demand
+    signals["speed.engine"] = ENGINE_SPEED + surge
+    signals["speed.wheels"] = ENGINE_SPEED / GEAR_RATIO
+    return signals
+
+
+def simulate(path: Path, mode: int) -> np.ndarray:
+    return fmpy.simulate_fmu(
+        str(path),
+        fmi_type="CoSimulation",
+        stop_time=0.6,
+        step_size=STEP,
+        output_interval=STEP,
+        input=tip_in(),
+        start_values={"antiJerk.mode": mode},
+        output=list(OUTPUTS),
+    )
+
+
+def test_fmi3_ecu_passes_fmpy_validation(ecu3_path):
+    assert validate_fmu(str(ecu3_path)) == []
+
+
+def test_fmi3_ecu_holds_the_fmi3_platform_folders(ecu3_path, tmp_path):
+    unpacked = Path(fmpy.extract(str(ecu3_path), unzipdir=str(tmp_path)))
+    binaries = sorted(p.relative_to(unpacked).as_posix() for p in (unpacked / "binaries").rglob("*.*"))
+    assert binaries == ["binaries/x86_64-linux/EngineEcu.so", "binaries/x86_64-windows/EngineEcu.dll"]
+
+
+def test_both_ecu_editions_declare_the_same_variables(ecu2_path, ecu3_path):
+    two = fmpy.read_model_description(str(ecu2_path), validate=False)
+    three = fmpy.read_model_description(str(ecu3_path), validate=False)
+    assert three.fmiVersion == "3.0"
+    assert three.instantiationToken == two.guid
+    assert three.coSimulation is not None and three.modelExchange is None
+    types_3_to_2 = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean"}
+
+    def signature(v, type_name):
+        return (v.valueReference, type_name, v.causality, v.variability, v.unit, v.start, v.min, v.max)
+
+    assert {v.name: signature(v, types_3_to_2[v.type]) for v in three.modelVariables} == {
+        v.name: signature(v, v.type) for v in two.modelVariables
+    }
+    assert [o.variable.name for o in three.outputs] == [o.variable.name for o in two.outputs]
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_fmi3_ecu_tip_in_equals_fmi2(ecu2_path, ecu3_path, mode):
+    two = simulate(ecu2_path, MODES[mode])
+    three = simulate(ecu3_path, MODES[mode])
+    assert np.array_equal(two["time"], three["time"])
+    assert two["ecu.tasks"][-1] == 61, "a task every 10 ms, the one at the start included"
+    for name in OUTPUTS:
+        # The same model code behind both editions: only the C layer differs,
+        # so anything beyond rounding (1e-12 of the signal's scale) is a defect.
+        a, b = (np.asarray(r[name], dtype=float) for r in (two, three))
+        scale = max(np.abs(a).max(), 1.0)
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * scale, err_msg=name)
+    if MODES[mode] & 2:
+        assert np.abs(two["antiJerk.deltaTorque"]).max() > 1.0, "the surge is damped"
