@@ -187,6 +187,52 @@ impl EngineEcu {
     /// delay); should it, the error says so, and what came before the task
     /// that did not fit stays done.
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), String> {
+        self.advance(t_end, true)
+    }
+
+    /// Advances to `t_end` as [`EngineEcu::advance_to`] does, but leaves a
+    /// task instant reached at `t_end` to [`EngineEcu::run_due_task`]: a
+    /// caller sets the inputs of that instant first (an FMI 3.0 clock tick).
+    /// Refuses an end past the next task instant, which would skip it.
+    pub fn advance_to_task(&mut self, t_end: f64) -> Result<(), String> {
+        if t_end.is_finite() && self.clock.is_due(t_end) && !self.clock.is_at(t_end) {
+            return Err(format!(
+                "advance to t = {t_end} s: passes the task instant {} s, which must be reached and run first",
+                self.clock.next_instant()
+            ));
+        }
+        self.advance(t_end, false)
+    }
+
+    /// Whether a task instant has been reached and not yet run (after
+    /// [`EngineEcu::advance_to_task`] to it).
+    pub fn task_due(&self) -> bool {
+        self.clock.is_due(self.time)
+    }
+
+    /// Instant of the next task to run [s].
+    pub fn next_task_instant(&self) -> f64 {
+        self.clock.next_instant()
+    }
+
+    /// Runs the task reached at the model's time with the inputs as they are
+    /// now; an error if none is due, and nothing changes.
+    pub fn run_due_task(&mut self) -> Result<(), String> {
+        if !self.task_due() {
+            return Err(format!(
+                "no task is due at t = {} s: the next runs at {} s",
+                self.time,
+                self.clock.next_instant()
+            ));
+        }
+        self.run_task(self.clock.next_instant())?;
+        self.release_until(self.time);
+        Ok(())
+    }
+
+    /// Advances to `t_end`, running a task reached at `t_end` only if
+    /// `run_last_task`.
+    fn advance(&mut self, t_end: f64, run_last_task: bool) -> Result<(), String> {
         if !t_end.is_finite() {
             return Err(format!("advance to t = {t_end}: must be a finite time"));
         }
@@ -194,8 +240,9 @@ impl EngineEcu {
             return Err(format!("advance to t = {t_end} s: before the model time {} s", self.time));
         }
         loop {
-            let task_due = self.clock.is_due(t_end);
             let task_time = self.clock.next_instant();
+            // Without `run_last_task` no task is due before `t_end` (checked by the caller).
+            let task_due = run_last_task && self.clock.is_due(t_end);
             match self.delay_line.front() {
                 Some(p) if p.release <= t_end && (!task_due || p.release <= task_time) => self.release_next(),
                 _ if task_due => self.run_task(task_time)?,

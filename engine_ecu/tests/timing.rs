@@ -126,3 +126,98 @@ fn the_build_up_matches_the_superposed_step_responses_for_any_step() {
         }
     }
 }
+
+/// What a ticked run gives: each task's instant and record, and the engine
+/// torque at every communication point.
+type TickedRun = (Vec<(f64, TaskRecord)>, Vec<(f64, f64)>);
+
+/// A master that ends a step at every task instant (an FMI 3.0 clock tick),
+/// sets the inputs of that instant there and then runs the task; otherwise
+/// it steps by `h`. Returns each task's instant and what it produced, and the
+/// engine torque at every communication point.
+fn run_ticked(p: &Params, h: f64, inputs: impl Fn(f64) -> Inputs) -> TickedRun {
+    let mut ecu = EngineEcu::new(p, 0.0, &inputs(0.0)).unwrap();
+    let (mut tasks, mut torque) = (Vec::new(), Vec::new());
+    let (mut k, mut t) = (0u64, 0.0);
+    while t < 0.3 - 1e-12 {
+        let grid = (k + 1) as f64 * h;
+        let t_end = grid.min(ecu.next_task_instant()).min(0.3);
+        ecu.set_inputs(&inputs(t)).unwrap();
+        ecu.advance_to_task(t_end).unwrap();
+        t = t_end;
+        if t == grid {
+            k += 1;
+        }
+        if ecu.task_due() {
+            ecu.set_inputs(&inputs(t)).unwrap();
+            ecu.run_due_task().unwrap();
+            let o = ecu.outputs();
+            let record = TaskRecord {
+                task: ecu.tasks_run() - 1,
+                request: o.torque_request,
+                delta: o.delta_torque,
+                delay: o.combustion_delay,
+                clamped: o.request_clamped,
+            };
+            tasks.push((t, record));
+        }
+        torque.push((t, ecu.outputs().engine_torque));
+    }
+    (tasks, torque)
+}
+
+#[test]
+fn a_master_stopping_at_the_task_instants_runs_each_at_k_periods_on_the_inputs_of_that_instant() {
+    let p = Params { anti_jerk_mode: 3, ..Params::default() };
+    // A demand ramp and an engine-speed surge: every task sees other inputs.
+    let inputs = |t: f64| {
+        let mut u = steady(-20.0 + 400.0 * t, 2500.0);
+        u.engine_speed += 5.0 * (2.0 * std::f64::consts::PI * 12.0 * t).sin();
+        u
+    };
+    let (ticked_1ms, torque_1ms) = run_ticked(&p, 1e-3, inputs);
+    let (ticked_3ms, torque_3ms) = run_ticked(&p, 3e-3, inputs);
+    assert_eq!(ticked_3ms.len(), 30);
+    for (k, (t, record)) in ticked_3ms.iter().enumerate() {
+        // The instant of task k is computed from k: exactly k·period.
+        assert_eq!(*t, (k + 1) as f64 * p.ecu_period, "task {}", k + 1);
+        assert_eq!(record.task, k as u64 + 1);
+    }
+    // The same instants, the same inputs: the same tasks, bit for bit.
+    assert_eq!(ticked_1ms, ticked_3ms);
+    // The engine torque at the common points (multiples of 3 ms, and the ticks).
+    for (t, x) in &torque_3ms {
+        if let Some((_, y)) = torque_1ms.iter().find(|(s, _)| s == t) {
+            // Exact between tasks (a closed form from the release instants):
+            // only the evaluation's rounding, 1e-12 of the 150 N·m range.
+            assert!((x - y).abs() <= 150.0 * 1e-12, "engine torque at {t}: {x} vs {y}");
+        }
+    }
+    // A plain master samples the inputs at its step starts: at 3 ms it
+    // gives the task at 10 ms the inputs of 9 ms, and other requests.
+    let mut ecu = EngineEcu::new(&p, 0.0, &inputs(0.0)).unwrap();
+    let mut t = 0.0;
+    for k in 1..=4 {
+        ecu.set_inputs(&inputs(t)).unwrap();
+        t = k as f64 * 3e-3;
+        ecu.advance_to(t).unwrap();
+    }
+    assert_ne!(ecu.outputs().torque_request, ticked_3ms[0].1.request);
+}
+
+#[test]
+fn a_step_past_a_task_instant_is_refused_and_a_due_task_runs_once() {
+    let p = Params::default();
+    let mut ecu = EngineEcu::new(&p, 0.0, &steady(0.0, 2500.0)).unwrap();
+    assert!(ecu.advance_to_task(0.012).unwrap_err().contains("passes the task instant 0.01"));
+    assert_eq!(ecu.time(), 0.0, "nothing changed");
+    assert!(ecu.run_due_task().unwrap_err().contains("no task is due"));
+    ecu.advance_to_task(0.01).unwrap();
+    assert!(ecu.task_due());
+    assert_eq!(ecu.tasks_run(), 1, "the task at 10 ms waits for its inputs");
+    ecu.set_inputs(&steady(50.0, 2500.0)).unwrap();
+    ecu.run_due_task().unwrap();
+    assert_eq!((ecu.tasks_run(), ecu.outputs().torque_request), (2, 50.0));
+    assert!(!ecu.task_due());
+    assert!(ecu.run_due_task().is_err());
+}

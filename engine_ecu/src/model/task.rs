@@ -52,6 +52,12 @@ impl TaskClock {
         self.next_instant() <= t_end + self.tolerance()
     }
 
+    /// Whether the next task instant is `t` itself, to the tolerance (and not
+    /// an instant passed before it).
+    pub fn is_at(&self, t: f64) -> bool {
+        self.is_due(t) && self.next_instant() >= t - self.tolerance()
+    }
+
     /// The next task has run.
     pub fn tick(&mut self) {
         self.next += 1;
