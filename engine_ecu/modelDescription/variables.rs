@@ -6,6 +6,7 @@
 
 use std::sync::LazyLock;
 
+pub use clunk_fmi2::Clock;
 pub use clunk_fmi2::variables::{Access, Causality, Dependencies, VarType, Variability, Variable, VariableTable};
 
 use super::{ENGINE_SPEED, EngineEcuFmu, Observation, TORQUE_DEMAND, WHEEL_SPEED};
@@ -225,6 +226,23 @@ pub static VARIABLES: &[V] = &[
     parameter(1018, "antiJerk.highPassFrequency"),
 ];
 
+/// The ECU task as an FMI 3.0 time-based clock with a fixed interval
+/// (`ecu.period`), and the outputs each tick computes. `engineTorque` is not
+/// among them: the build-up moves it between ticks.
+pub static TASK_CLOCK: Clock = Clock {
+    name: "ecu.task",
+    vr: 2000,
+    description: "The ECU task: ticks every ecu.period from the start; the master sets it in event mode, and the task runs on the inputs of that instant",
+    default_interval: 0.01,
+    clocked: &[
+        "ecu.torqueRequest",
+        "antiJerk.deltaTorque",
+        "engine.combustionDelay",
+        "ecu.tasks",
+        "ecu.requestClamped",
+    ],
+};
+
 pub static TABLE: LazyLock<VariableTable<EngineEcuFmu>> = LazyLock::new(|| VariableTable::new(VARIABLES));
 
 #[cfg(test)]
@@ -237,6 +255,16 @@ mod tests {
         for p in &PARAMETERS {
             assert_eq!(VARIABLES.iter().filter(|v| v.name == p.name).count(), 1, "{}", p.name);
         }
+    }
+
+    #[test]
+    fn the_task_clock_is_the_default_period_and_clocks_discrete_outputs() {
+        assert_eq!(TASK_CLOCK.default_interval, Params::default().ecu_period);
+        for name in TASK_CLOCK.clocked {
+            let v = TABLE.by_name(name).expect("a variable");
+            assert_eq!((v.causality, v.variability), (Causality::Output, Variability::Discrete), "{name}");
+        }
+        assert!(VARIABLES.iter().all(|v| v.vr != TASK_CLOCK.vr));
     }
 
     #[test]

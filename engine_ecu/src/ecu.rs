@@ -210,6 +210,11 @@ impl EngineEcu {
         self.clock.is_due(self.time)
     }
 
+    /// Whether the next task instant is `t`, to the task's time tolerance.
+    pub fn task_at(&self, t: f64) -> bool {
+        self.clock.is_at(t)
+    }
+
     /// Instant of the next task to run [s].
     pub fn next_task_instant(&self) -> f64 {
         self.clock.next_instant()

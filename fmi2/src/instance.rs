@@ -165,6 +165,20 @@ pub struct Instance<M: Model> {
     /// Inputs set since the simulation last saw them.
     inputs_pending: bool,
     derived: Option<M::Derived>,
+    /// FMI 3.0 Co-Simulation with event mode: the master enters event mode
+    /// at the clock's ticks (`eventModeUsed` of the instantiation).
+    pub event_mode_used: bool,
+    /// FMI 3.0: `fmi3DoStep` may end at a tick before the step's end.
+    pub early_return_allowed: bool,
+}
+
+/// How an FMI 3.0 Co-Simulation step with event mode ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepEnd {
+    /// A clock tick was reached at the time returned: the master enters event mode.
+    pub event: bool,
+    /// The step ended there, before its end.
+    pub early: bool,
 }
 
 impl<M: Model> Instance<M> {
@@ -178,6 +192,8 @@ impl<M: Model> Instance<M> {
             observation: None,
             inputs_pending: false,
             derived: None,
+            event_mode_used: false,
+            early_return_allowed: false,
         }
     }
 
@@ -303,6 +319,60 @@ impl<M: Model> Instance<M> {
     // --- Co-Simulation -------------------------------------------------------------
 
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
+        let t_end = self.check_step(t, h)?;
+        self.advance_step(t, t_end, M::advance)
+    }
+
+    /// FMI 3.0 Co-Simulation with event mode: a step that ends at the clock's
+    /// next tick if it reaches it, early if it would pass it (if allowed;
+    /// else refused), with the tick left to event mode.
+    pub fn do_step_to_tick(&mut self, t: f64, h: f64) -> Result<(fmi2Status, StepEnd), String> {
+        let t_end = self.check_step(t, h)?;
+        let sim = self.sim.as_ref().expect("checked by check_step");
+        if M::tick_due(sim) {
+            return Err("fmi2DoStep: the clock tick at this time has not been handled in event mode".into());
+        }
+        let tick = M::next_tick(sim);
+        // A tick within the model's own tolerance of the end is reached there.
+        let mut end = t_end;
+        let mut early = false;
+        if tick < t_end && !M::ticks_at(sim, t_end) {
+            if !self.early_return_allowed {
+                return Err(format!(
+                    "fmi2DoStep: the step from {t} s to {t_end} s passes the clock tick at {tick} s; with \
+                     eventModeUsed the step must end there, or earlyReturnAllowed be true"
+                ));
+            }
+            end = tick;
+            early = true;
+        }
+        let status = self.advance_step(t, end, M::advance_to_tick)?;
+        let sim = self.sim.as_ref().expect("checked by check_step");
+        Ok((status, StepEnd { event: M::tick_due(sim), early }))
+    }
+
+    /// Event mode of FMI 3.0 Co-Simulation: runs the clock's due tick on the
+    /// inputs set so far; returns the time of the next one.
+    pub fn update_clocked(&mut self) -> Result<f64, String> {
+        self.apply_inputs()?;
+        let sim = self.sim.as_mut().ok_or("no simulation (internal state lost)")?;
+        if M::tick_due(sim) {
+            M::tick(sim)?;
+            self.observation = None;
+            let sim = self.sim.as_ref().expect("checked above");
+            let (t, n) = (M::time(sim), M::next_tick(sim));
+            self.log_event(|| format!("clock tick at t = {t} s; the next at {n} s"));
+        }
+        Ok(M::next_tick(self.sim.as_ref().expect("checked above")))
+    }
+
+    /// Whether the clock ticks at the current time and has not run yet.
+    pub fn tick_due(&self) -> bool {
+        self.sim.as_ref().is_some_and(M::tick_due)
+    }
+
+    /// Checks a step's arguments against the instance; returns its end.
+    fn check_step(&self, t: f64, h: f64) -> Result<f64, String> {
         if !t.is_finite() || !h.is_finite() {
             return Err(format!(
                 "fmi2DoStep: currentCommunicationPoint {t} and communicationStepSize {h} must be finite"
@@ -326,11 +396,21 @@ impl<M: Model> Instance<M> {
                 "fmi2DoStep: step to {t_end} s passes the stopTime {stop} s set in fmi2SetupExperiment"
             ));
         }
+        Ok(t_end)
+    }
+
+    /// Advances a checked step by `advance`; a model error discards the step.
+    fn advance_step(
+        &mut self,
+        t: f64,
+        t_end: f64,
+        advance: fn(&mut M::Simulation, f64) -> Result<(), String>,
+    ) -> CallResult {
         self.inputs_pending = true;
         self.apply_inputs()?;
         self.observation = None;
-        let sim = self.sim.as_mut().expect("checked above");
-        let result = M::advance(sim, t_end);
+        let sim = self.sim.as_mut().expect("checked by check_step");
+        let result = advance(sim, t_end);
         let reached = M::time(sim);
         self.core.last_successful_time = reached;
         match result {

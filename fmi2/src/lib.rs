@@ -23,7 +23,7 @@ pub mod snapshot;
 pub mod types;
 pub mod variables;
 
-pub use model::{DefaultExperiment, Description, EventUpdate, InputValues, Model, ModelExchangeInfo};
+pub use model::{Clock, DefaultExperiment, Description, EventUpdate, InputValues, Model, ModelExchangeInfo};
 
 /// Exports the FMI 2.0 functions under their standard names for model `$model`.
 /// Invoke it once, in the crate that builds the model's shared library; each

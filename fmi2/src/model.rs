@@ -66,6 +66,19 @@ pub struct EventUpdate {
     pub next_event_time: Option<f64>,
 }
 
+/// FMI 3.0: a model's periodic task as a time-based clock, an input clock
+/// with a fixed interval that a master with event mode sets at each tick.
+#[derive(Clone, Copy, Debug)]
+pub struct Clock {
+    pub name: &'static str,
+    pub vr: u32,
+    pub description: &'static str,
+    /// The interval the default parameters give [s] (the model description's).
+    pub default_interval: f64,
+    /// The variables the task computes, by name: clocked by this clock.
+    pub clocked: &'static [&'static str],
+}
+
 /// A model the layer can serve as an FMU. `Simulation` is the running model;
 /// `SimulationState` is everything needed to continue it exactly.
 pub trait Model: Sized + 'static {
@@ -124,6 +137,39 @@ pub trait Model: Sized + 'static {
     fn write_state(state: &Self::SimulationState, out: &mut Writer);
     /// Reads what `write_state` wrote, checking every value.
     fn read_state(input: &mut Reader, params: &Self::Params) -> Result<Self::SimulationState, String>;
+
+    // --- FMI 3.0 clock (called only when `clock()` is `Some`) ---
+
+    /// The model's task as a clock, if it has one.
+    fn clock() -> Option<&'static Clock> {
+        None
+    }
+    /// The clock's interval for these parameters [s].
+    fn clock_interval(_params: &Self::Params) -> f64 {
+        0.0
+    }
+    /// Advance to `t_end` as `advance` does, but leave a tick reached at
+    /// `t_end` to `tick`; an end past the next tick is an error and changes
+    /// nothing.
+    fn advance_to_tick(sim: &mut Self::Simulation, t_end: f64) -> Result<(), String> {
+        Self::advance(sim, t_end)
+    }
+    /// The time of the next tick not yet run.
+    fn next_tick(_sim: &Self::Simulation) -> f64 {
+        f64::INFINITY
+    }
+    /// Whether the next tick is at `t`, to the model's tolerance.
+    fn ticks_at(_sim: &Self::Simulation, _t: f64) -> bool {
+        false
+    }
+    /// Whether a tick has been reached and not yet run.
+    fn tick_due(_sim: &Self::Simulation) -> bool {
+        false
+    }
+    /// Runs the due tick on the current inputs.
+    fn tick(_sim: &mut Self::Simulation) -> Result<(), String> {
+        Err("the model has no clock".into())
+    }
 
     // --- Model Exchange (called only when `description().model_exchange` is set) ---
 

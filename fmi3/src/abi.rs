@@ -2,9 +2,10 @@
 //! exports each under its standard name for one model.
 //!
 //! The instance is the FMI 2.0 layer's [`Instance`]: its Co-Simulation
-//! machine is FMI 3.0's without event mode (step complete is step mode) and
-//! its Model Exchange machine is FMI 3.0's (initialisation, event and
-//! continuous-time mode). What differs is the C side, done here: the
+//! machine is FMI 3.0's (step complete is step mode; event mode for a model
+//! with a clock, at its ticks, when the master asks for it with
+//! `eventModeUsed`) and its Model Exchange machine is FMI 3.0's
+//! (initialisation, event and continuous-time mode). What differs is the C side, done here: the
 //! instantiate functions, `fmi3EnterInitializationMode` taking the
 //! experiment, the typed getters and setters with `nValues`, `fmi3DoStep`'s
 //! out-arguments, `fmi3UpdateDiscreteStates`, and the event indicators as
@@ -28,7 +29,7 @@ use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 
-use clunk_fmi2::instance::{CallResult, INSTANCE_MAGIC, Instance, Interface, State};
+use clunk_fmi2::instance::{CallResult, INSTANCE_MAGIC, Instance, Interface, State, StepEnd};
 use clunk_fmi2::logging::Logger;
 use clunk_fmi2::model::Model;
 use clunk_fmi2::snapshot::{SNAPSHOT_MAGIC, Snapshot};
@@ -253,6 +254,7 @@ pub unsafe fn instantiate<M: Model>(
     environment: fmi3InstanceEnvironment,
     log_message: fmi3LogMessageCallback,
     refusal: Option<String>,
+    (event_mode_used, early_return_allowed): (bool, bool),
 ) -> fmi3Instance {
     catch_unwind(AssertUnwindSafe(|| {
         let description = M::description();
@@ -279,7 +281,13 @@ pub unsafe fn instantiate<M: Model>(
             }
         }
         logger.log(fmi2OK, &format!("instantiated {name} for {interface:?} (FMI 3.0)"));
-        let ptr = Box::into_raw(Box::new(Instance::<M>::new(logger, interface)));
+        if event_mode_used && M::clock().is_none() {
+            return fail("eventModeUsed is true, but the FMU has no event mode".into());
+        }
+        let mut instance = Instance::<M>::new(logger, interface);
+        instance.event_mode_used = event_mode_used;
+        instance.early_return_allowed = early_return_allowed;
+        let ptr = Box::into_raw(Box::new(instance));
         handles().insert(ptr as usize, Handle::Instance);
         ptr as fmi3Instance
     }))
@@ -328,12 +336,158 @@ pub unsafe fn enter_initialization_mode<M: Model>(
 }
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
-    call::<M>(c, "fmi3ExitInitializationMode", allowed::INIT, |i| i.exit_initialization_mode())
+    call::<M>(c, "fmi3ExitInitializationMode", allowed::INIT, |i| {
+        let status = i.exit_initialization_mode()?;
+        // Co-Simulation with event mode starts in event mode (FMI 3.0 §4.2).
+        if i.interface == Interface::CoSimulation && i.event_mode_used {
+            i.core.state = State::EventMode;
+        }
+        Ok(status)
+    })
 }
 
 pub unsafe fn enter_event_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
-    call_for::<M>(c, "fmi3EnterEventMode", Interface::ModelExchange, allowed::ENTER_EVENT_MODE, |i| {
+    call::<M>(c, "fmi3EnterEventMode", allowed::ANY, |i| {
+        if i.interface == Interface::CoSimulation {
+            check_event_mode_used(i, "fmi3EnterEventMode")?;
+            i.check_state("fmi3EnterEventMode", allowed::STEP)?;
+        } else {
+            i.check_state("fmi3EnterEventMode", allowed::ENTER_EVENT_MODE)?;
+        }
         i.enter_event_mode()
+    })
+}
+
+/// Co-Simulation's event mode exists only for an instance that asked for it.
+fn check_event_mode_used<M: Model>(i: &Instance<M>, function: &str) -> Result<(), String> {
+    if !i.event_mode_used {
+        let why =
+            if M::clock().is_some() { "eventModeUsed was false at instantiation" } else { "hasEventMode is false" };
+        return Err(format!("{function}: {why}: the instance is always in step mode"));
+    }
+    Ok(())
+}
+
+/// `fmi3EnterStepMode` (Co-Simulation with event mode): a tick not handled
+/// by `fmi3UpdateDiscreteStates` runs first, so that none is skipped.
+pub unsafe fn enter_step_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
+    call_for::<M>(c, "fmi3EnterStepMode", Interface::CoSimulation, allowed::ANY, |i| {
+        check_event_mode_used(i, "fmi3EnterStepMode")?;
+        i.check_state("fmi3EnterStepMode", allowed::EVENT)?;
+        i.update_clocked()?;
+        i.core.state = State::StepComplete;
+        Ok(fmi2OK)
+    })
+}
+
+/// The value reference of the model's clock, checked.
+fn clock_of<M: Model>(vrs: &[fmi3ValueReference]) -> Result<&'static clunk_fmi2::Clock, String> {
+    let clock = M::clock();
+    for vr in vrs {
+        if clock.is_none_or(|k| k.vr != *vr) {
+            return Err(format!("unknown clock value reference {vr}"));
+        }
+    }
+    clock.ok_or_else(|| "the FMU has no clocks".to_string())
+}
+
+/// `fmi3GetClock`: whether the clock ticks now (in event mode at a tick).
+pub unsafe fn get_clock<M: Model>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n: usize,
+    values: *mut fmi3Clock,
+) -> fmi3Status {
+    call::<M>(c, "fmi3GetClock", allowed::GET, |i| {
+        let vrs = unsafe { slice(vr, n, "valueReferences") }?;
+        if vrs.is_empty() {
+            return Ok(fmi2OK);
+        }
+        clock_of::<M>(vrs)?;
+        let out = unsafe { slice_mut(values as *mut u8, n, "values") }?;
+        let active = i.core.state == State::EventMode && i.tick_due();
+        out.iter_mut().for_each(|b| *b = u8::from(active));
+        Ok(fmi2OK)
+    })
+}
+
+/// `fmi3SetClock` in event mode: a time-based clock can only be set active
+/// at its ticks, and not inactive there.
+pub unsafe fn set_clock<M: Model>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n: usize,
+    values: *const fmi3Clock,
+) -> fmi3Status {
+    call::<M>(c, "fmi3SetClock", allowed::ANY, |i| {
+        let vrs = unsafe { slice(vr, n, "valueReferences") }?;
+        if vrs.is_empty() {
+            return Ok(fmi2OK);
+        }
+        let clock = clock_of::<M>(vrs)?;
+        i.check_state("fmi3SetClock", allowed::EVENT)?;
+        let bytes = unsafe { slice(values as *const u8, n, "values") }?;
+        let due = i.tick_due();
+        for &b in bytes {
+            match (b != 0, due) {
+                (true, false) => {
+                    return Err(format!(
+                        "{} ticks only at multiples of its interval from the start; not at t = {} s",
+                        clock.name,
+                        i.time()
+                    ));
+                }
+                (false, true) => {
+                    return Err(format!("{} ticks at t = {} s; it cannot be set inactive there", clock.name, i.time()));
+                }
+                _ => {}
+            }
+        }
+        Ok(fmi2OK)
+    })
+}
+
+/// `fmi3GetIntervalDecimal`: the clock's interval, fixed by the parameters
+/// (`fmi3IntervalChanged` in initialisation mode, when it becomes known).
+pub unsafe fn get_interval_decimal<M: Model>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n: usize,
+    intervals: *mut fmi3Float64,
+    qualifiers: *mut fmi3IntervalQualifier,
+) -> fmi3Status {
+    call::<M>(c, "fmi3GetIntervalDecimal", allowed::GET, |i| {
+        let vrs = unsafe { slice(vr, n, "valueReferences") }?;
+        if vrs.is_empty() {
+            return Ok(fmi2OK);
+        }
+        clock_of::<M>(vrs)?;
+        let out = unsafe { slice_mut(intervals, n, "intervals") }?;
+        let q = unsafe { slice_mut(qualifiers, n, "qualifiers") }?;
+        let interval = M::clock_interval(&i.core.params);
+        let qualifier = if i.core.state == State::InitializationMode { 2 } else { 1 };
+        out.iter_mut().for_each(|x| *x = interval);
+        q.iter_mut().for_each(|x| *x = qualifier);
+        Ok(fmi2OK)
+    })
+}
+
+/// `fmi3GetShiftDecimal`: the first tick is one interval after the start.
+pub unsafe fn get_shift_decimal<M: Model>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    n: usize,
+    shifts: *mut fmi3Float64,
+) -> fmi3Status {
+    call::<M>(c, "fmi3GetShiftDecimal", allowed::GET, |_| {
+        let vrs = unsafe { slice(vr, n, "valueReferences") }?;
+        if vrs.is_empty() {
+            return Ok(fmi2OK);
+        }
+        clock_of::<M>(vrs)?;
+        let out = unsafe { slice_mut(shifts, n, "shifts") }?;
+        out.iter_mut().for_each(|x| *x = 0.0);
+        Ok(fmi2OK)
     })
 }
 
@@ -614,13 +768,31 @@ pub unsafe fn update_discrete_states<M: Model>(
     next_event_time_defined: *mut fmi3Boolean,
     next_event_time: *mut fmi3Float64,
 ) -> fmi3Status {
-    call_for::<M>(c, "fmi3UpdateDiscreteStates", Interface::ModelExchange, allowed::EVENT, |i| {
+    call::<M>(c, "fmi3UpdateDiscreteStates", allowed::ANY, |i| {
+        if i.interface == Interface::CoSimulation {
+            check_event_mode_used(i, "fmi3UpdateDiscreteStates")?;
+        }
+        i.check_state("fmi3UpdateDiscreteStates", allowed::EVENT)?;
         out_pointer(discrete_states_need_update, "discreteStatesNeedUpdate")?;
         out_pointer(terminate_simulation, "terminateSimulation")?;
         out_pointer(nominals_changed, "nominalsOfContinuousStatesChanged")?;
         out_pointer(values_changed, "valuesOfContinuousStatesChanged")?;
         out_pointer(next_event_time_defined, "nextEventTimeDefined")?;
         out_pointer(next_event_time, "nextEventTime")?;
+        if i.interface == Interface::CoSimulation {
+            // The clock's tick, if one is due: the task on the inputs set in event mode.
+            let next = i.update_clocked()?;
+            // SAFETY: each checked non-null above, the importer's variables.
+            unsafe {
+                *discrete_states_need_update = false;
+                *terminate_simulation = false;
+                *nominals_changed = false;
+                *values_changed = false;
+                *next_event_time_defined = next.is_finite();
+                *next_event_time = if next.is_finite() { next } else { 0.0 };
+            }
+            return Ok(fmi2OK);
+        }
         let mut info = fmi2EventInfo {
             newDiscreteStatesNeeded: fmi2False,
             terminateSimulation: fmi2False,
@@ -746,13 +918,15 @@ pub unsafe fn do_step<M: Model>(
         out_pointer(terminate_simulation, "terminateSimulation")?;
         out_pointer(early_return, "earlyReturn")?;
         out_pointer(last_successful_time, "lastSuccessfulTime")?;
-        let status = i.do_step(t, h)?;
-        // SAFETY: each checked non-null above. The step always runs to its end
-        // or fails (no event mode, no early return).
+        // Without event mode the step runs to its end or fails; with it, the
+        // step ends at the clock's next tick, early if it would pass it.
+        let (status, end) =
+            if i.event_mode_used { i.do_step_to_tick(t, h)? } else { (i.do_step(t, h)?, StepEnd::default()) };
+        // SAFETY: each checked non-null above.
         unsafe {
-            *event_handling_needed = false;
+            *event_handling_needed = end.event;
             *terminate_simulation = false;
-            *early_return = false;
+            *early_return = end.early;
             *last_successful_time = i.core.last_successful_time;
         }
         Ok(status)

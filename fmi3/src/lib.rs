@@ -110,6 +110,7 @@ macro_rules! export_fmi3 {
                     instanceEnvironment,
                     logMessage,
                     None,
+                    (false, false),
                 )
             }
         }
@@ -121,15 +122,14 @@ macro_rules! export_fmi3 {
             _visible: fmi3Boolean,
             loggingOn: fmi3Boolean,
             eventModeUsed: fmi3Boolean,
-            _earlyReturnAllowed: fmi3Boolean,
+            earlyReturnAllowed: fmi3Boolean,
             _requiredIntermediateVariables: *const fmi3ValueReference,
             _nRequiredIntermediateVariables: usize,
             instanceEnvironment: fmi3InstanceEnvironment,
             logMessage: fmi3LogMessageCallback,
             _intermediateUpdate: fmi3IntermediateUpdateCallback,
         ) -> fmi3Instance {
-            // Without event mode (hasEventMode="false") a master must not ask for it.
-            let refusal = eventModeUsed.then(|| "eventModeUsed is true, but the FMU has no event mode".to_string());
+            // Event mode exists for a model with a clock only (hasEventMode).
             unsafe {
                 $crate::abi::instantiate::<$model>(
                     ::clunk_fmi2::instance::Interface::CoSimulation,
@@ -139,7 +139,8 @@ macro_rules! export_fmi3 {
                     loggingOn,
                     instanceEnvironment,
                     logMessage,
-                    refusal,
+                    None,
+                    (eventModeUsed, earlyReturnAllowed),
                 )
             }
         }
@@ -166,6 +167,7 @@ macro_rules! export_fmi3 {
                     instanceEnvironment,
                     logMessage,
                     Some("Scheduled Execution is not provided".to_string()),
+                    (false, false),
                 )
             }
         }
@@ -360,36 +362,18 @@ macro_rules! export_fmi3 {
             instance: fmi3Instance,
             valueReferences: *const fmi3ValueReference,
             nValueReferences: usize,
-            _values: *mut fmi3Clock,
+            values: *mut fmi3Clock,
         ) -> fmi3Status {
-            unsafe {
-                $crate::abi::no_variables_of_type::<$model>(
-                    instance,
-                    "fmi3GetClock",
-                    "Clock",
-                    valueReferences,
-                    nValueReferences,
-                    $crate::abi::allowed::GET,
-                )
-            }
+            unsafe { $crate::abi::get_clock::<$model>(instance, valueReferences, nValueReferences, values) }
         }
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn fmi3SetClock(
             instance: fmi3Instance,
             valueReferences: *const fmi3ValueReference,
             nValueReferences: usize,
-            _values: *const fmi3Clock,
+            values: *const fmi3Clock,
         ) -> fmi3Status {
-            unsafe {
-                $crate::abi::no_variables_of_type::<$model>(
-                    instance,
-                    "fmi3SetClock",
-                    "Clock",
-                    valueReferences,
-                    nValueReferences,
-                    $crate::abi::allowed::SET_FLOAT,
-                )
-            }
+            unsafe { $crate::abi::set_clock::<$model>(instance, valueReferences, nValueReferences, values) }
         }
         $crate::__fmi3_not_supported!(
             $model,
@@ -476,16 +460,24 @@ macro_rules! export_fmi3 {
         );
         $crate::__fmi3_not_supported!($model, fmi3EnterConfigurationMode(), "the FMU has no structural parameters");
         $crate::__fmi3_not_supported!($model, fmi3ExitConfigurationMode(), "the FMU has no structural parameters");
-        $crate::__fmi3_not_supported!(
-            $model,
-            fmi3GetIntervalDecimal(
-                valueReferences: *const fmi3ValueReference,
-                nValueReferences: usize,
-                intervals: *mut fmi3Float64,
-                qualifiers: *mut fmi3IntervalQualifier
-            ),
-            "the FMU has no clocks"
-        );
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi3GetIntervalDecimal(
+            instance: fmi3Instance,
+            valueReferences: *const fmi3ValueReference,
+            nValueReferences: usize,
+            intervals: *mut fmi3Float64,
+            qualifiers: *mut fmi3IntervalQualifier,
+        ) -> fmi3Status {
+            unsafe {
+                $crate::abi::get_interval_decimal::<$model>(
+                    instance,
+                    valueReferences,
+                    nValueReferences,
+                    intervals,
+                    qualifiers,
+                )
+            }
+        }
         $crate::__fmi3_not_supported!(
             $model,
             fmi3GetIntervalFraction(
@@ -495,17 +487,17 @@ macro_rules! export_fmi3 {
                 resolutions: *mut fmi3UInt64,
                 qualifiers: *mut fmi3IntervalQualifier
             ),
-            "the FMU has no clocks"
+            "a clock's interval and shift are given as decimals only, and fixed by the parameters"
         );
-        $crate::__fmi3_not_supported!(
-            $model,
-            fmi3GetShiftDecimal(
-                valueReferences: *const fmi3ValueReference,
-                nValueReferences: usize,
-                shifts: *mut fmi3Float64
-            ),
-            "the FMU has no clocks"
-        );
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi3GetShiftDecimal(
+            instance: fmi3Instance,
+            valueReferences: *const fmi3ValueReference,
+            nValueReferences: usize,
+            shifts: *mut fmi3Float64,
+        ) -> fmi3Status {
+            unsafe { $crate::abi::get_shift_decimal::<$model>(instance, valueReferences, nValueReferences, shifts) }
+        }
         $crate::__fmi3_not_supported!(
             $model,
             fmi3GetShiftFraction(
@@ -514,7 +506,7 @@ macro_rules! export_fmi3 {
                 counters: *mut fmi3UInt64,
                 resolutions: *mut fmi3UInt64
             ),
-            "the FMU has no clocks"
+            "a clock's interval and shift are given as decimals only, and fixed by the parameters"
         );
         $crate::__fmi3_not_supported!(
             $model,
@@ -523,7 +515,7 @@ macro_rules! export_fmi3 {
                 nValueReferences: usize,
                 intervals: *const fmi3Float64
             ),
-            "the FMU has no clocks"
+            "a clock's interval and shift are given as decimals only, and fixed by the parameters"
         );
         $crate::__fmi3_not_supported!(
             $model,
@@ -533,7 +525,7 @@ macro_rules! export_fmi3 {
                 counters: *const fmi3UInt64,
                 resolutions: *const fmi3UInt64
             ),
-            "the FMU has no clocks"
+            "a clock's interval and shift are given as decimals only, and fixed by the parameters"
         );
         $crate::__fmi3_not_supported!(
             $model,
@@ -542,7 +534,7 @@ macro_rules! export_fmi3 {
                 nValueReferences: usize,
                 shifts: *const fmi3Float64
             ),
-            "the FMU has no clocks"
+            "a clock's interval and shift are given as decimals only, and fixed by the parameters"
         );
         $crate::__fmi3_not_supported!(
             $model,
@@ -552,7 +544,7 @@ macro_rules! export_fmi3 {
                 counters: *const fmi3UInt64,
                 resolutions: *const fmi3UInt64
             ),
-            "the FMU has no clocks"
+            "a clock's interval and shift are given as decimals only, and fixed by the parameters"
         );
         $crate::__fmi3_not_supported!($model, fmi3EvaluateDiscreteStates(), "providesEvaluateDiscreteStates is false");
         #[unsafe(no_mangle)]
@@ -648,7 +640,10 @@ macro_rules! export_fmi3 {
         ) -> fmi3Status {
             unsafe { $crate::abi::get_number_of_continuous_states::<$model>(instance, nContinuousStates) }
         }
-        $crate::__fmi3_not_supported!($model, fmi3EnterStepMode(), "hasEventMode is false: the FMU is always in step mode");
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi3EnterStepMode(instance: fmi3Instance) -> fmi3Status {
+            unsafe { $crate::abi::enter_step_mode::<$model>(instance) }
+        }
         $crate::__fmi3_not_supported!(
             $model,
             fmi3GetOutputDerivatives(

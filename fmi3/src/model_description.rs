@@ -65,9 +65,12 @@ pub fn xml<M: Model>() -> String {
             r#"  <ModelExchange modelIdentifier="{id}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" needsCompletedIntegratorStep="true" providesEvaluateDiscreteStates="false"/>"#
         );
     }
+    // A clock's ticks are handled in event mode; a step that would pass one
+    // returns early at it.
+    let clocked = M::clock().is_some();
     let _ = writeln!(
         x,
-        r#"  <CoSimulation modelIdentifier="{id}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>"#
+        r#"  <CoSimulation modelIdentifier="{id}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="{clocked}" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="{clocked}" providesEvaluateDiscreteStates="false"/>"#
     );
     x.push_str(&unit_definitions::<M>());
     let _ = writeln!(x, "  <LogCategories>");
@@ -122,7 +125,29 @@ pub fn xml<M: Model>() -> String {
             let state = table.by_name(state).expect("checked by the table");
             let _ = write!(attrs, r#" derivative="{}""#, state.vr);
         }
+        if let Some(clock) = M::clock().filter(|k| k.clocked.contains(&v.name)) {
+            assert!(
+                v.variability == clunk_fmi2::variables::Variability::Discrete,
+                "{}: a clocked variable is discrete",
+                v.name
+            );
+            let _ = write!(attrs, r#" clocks="{}""#, clock.vr);
+        }
         let _ = writeln!(x, "    <{tag} {attrs}/>");
+    }
+    if let Some(k) = M::clock() {
+        for name in k.clocked {
+            assert!(table.by_name(name).is_some(), "clocked variable {name} is not in the table");
+        }
+        assert!(table.variables.iter().all(|v| v.vr != k.vr), "{}: its value reference is a variable's", k.name);
+        let _ = writeln!(
+            x,
+            r#"    <Clock name="{}" valueReference="{}" causality="input" variability="discrete" description="{}" intervalVariability="fixed" intervalDecimal="{:?}" shiftDecimal="0.0"/>"#,
+            escape(k.name),
+            k.vr,
+            escape(k.description),
+            k.default_interval
+        );
     }
     for (k, vr) in event_indicator_vrs::<M>().enumerate() {
         let _ = writeln!(
@@ -155,7 +180,9 @@ pub fn xml<M: Model>() -> String {
     }
     for v in table.variables {
         let derivative = d.model_exchange.is_some() && v.derivative_of.is_some();
-        let unknown = matches!(v.causality, Causality::Output | Causality::CalculatedParameter)
+        // A clocked variable is computed at its clock's ticks: no initial unknown.
+        let clocked = M::clock().is_some_and(|k| k.clocked.contains(&v.name));
+        let unknown = (!clocked && matches!(v.causality, Causality::Output | Causality::CalculatedParameter))
             || derivative
             || (is_state(v) && initial(v) == Some("calculated"));
         if !unknown {

@@ -1,9 +1,12 @@
 """EngineEcu's FMI 3.0 edition as fmpy sees it: its validation, its variables
-against the FMI 2.0 edition's, and a tip-in in Co-Simulation, in each
-anti-jerk mode, against the FMI 2.0 run of the same binary code."""
+against the FMI 2.0 edition's (and the task clock it adds), and a tip-in in
+Co-Simulation without event mode, in each anti-jerk mode, against the FMI 2.0
+run of the same binary code."""
 
 import os
+import zipfile
 from pathlib import Path
+from xml.etree import ElementTree
 
 import fmpy
 import numpy as np
@@ -98,10 +101,23 @@ def test_both_ecu_editions_declare_the_same_variables(ecu2_path, ecu3_path):
     def signature(v, type_name):
         return (v.valueReference, type_name, v.causality, v.variability, v.unit, v.start, v.min, v.max)
 
-    assert {v.name: signature(v, types_3_to_2[v.type]) for v in three.modelVariables} == {
+    clocks = [v for v in three.modelVariables if v.type == "Clock"]
+    assert {v.name: signature(v, types_3_to_2[v.type]) for v in three.modelVariables if v.type != "Clock"} == {
         v.name: signature(v, v.type) for v in two.modelVariables
     }
     assert [o.variable.name for o in three.outputs] == [o.variable.name for o in two.outputs]
+    # The task as a time-based clock of the period ecu.period (10 ms by default),
+    # clocking the discrete outputs it computes.
+    assert [(c.name, c.causality, c.intervalVariability) for c in clocks] == [("ecu.task", "input", "fixed")]
+    # fmpy does not read the interval: from the XML itself.
+    with zipfile.ZipFile(ecu3_path) as archive:
+        clock = ElementTree.fromstring(archive.read("modelDescription.xml")).find("ModelVariables/Clock")
+    assert float(clock.get("intervalDecimal")) == 0.01
+    assert three.coSimulation.hasEventMode
+    clocked = sorted(v.name for v in three.modelVariables if v.clocks)
+    assert clocked == sorted(
+        ["ecu.torqueRequest", "antiJerk.deltaTorque", "engine.combustionDelay", "ecu.tasks", "ecu.requestClamped"]
+    )
 
 
 @pytest.mark.parametrize("mode", MODES)

@@ -126,6 +126,34 @@ impl Model for EngineEcuFmu {
         ecu.retune(p)
     }
 
+    fn clock() -> Option<&'static clunk_fmi2::Clock> {
+        Some(&variables::TASK_CLOCK)
+    }
+
+    fn clock_interval(p: &Params) -> f64 {
+        p.ecu_period
+    }
+
+    fn advance_to_tick(ecu: &mut EngineEcu, t_end: f64) -> Result<(), String> {
+        ecu.advance_to_task(t_end)
+    }
+
+    fn next_tick(ecu: &EngineEcu) -> f64 {
+        ecu.next_task_instant()
+    }
+
+    fn ticks_at(ecu: &EngineEcu, t: f64) -> bool {
+        ecu.task_at(t)
+    }
+
+    fn tick_due(ecu: &EngineEcu) -> bool {
+        ecu.task_due()
+    }
+
+    fn tick(ecu: &mut EngineEcu) -> Result<(), String> {
+        ecu.run_due_task()
+    }
+
     fn snapshot(ecu: &EngineEcu) -> EngineEcu {
         ecu.clone()
     }
