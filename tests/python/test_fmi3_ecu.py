@@ -134,3 +134,49 @@ def test_fmi3_ecu_tip_in_equals_fmi2(ecu2_path, ecu3_path, mode):
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * scale, err_msg=name)
     if MODES[mode] & 2:
         assert np.abs(two["antiJerk.deltaTorque"]).max() > 1.0, "the surge is damped"
+
+
+def test_fmi3_ecu_with_event_mode_under_fmpy_ticks_at_multiples_of_10_ms(ecu3_path, tmp_path):
+    """fmpy's own FMI 3.0 bindings as a master with event mode and a 3 ms step,
+    which does not divide the 10 ms period: each step across a tick returns
+    early there, and in event mode the master sets the demand of that instant."""
+    from fmpy.fmi3 import FMU3Slave
+
+    md = fmpy.read_model_description(str(ecu3_path))
+    vrs = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = fmpy.extract(str(ecu3_path), unzipdir=str(tmp_path))
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ecu")
+    fmu.instantiate(eventModeUsed=True, earlyReturnAllowed=True)
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.enterStepMode()
+    demand = vrs["driver.torqueDemand"]
+    ticks = []
+    h, k, t = 3e-3, 0, 0.0
+    while k < 200:
+        grid = (k + 1) * h
+        fmu.setFloat64([demand], [80.0 if t >= EVENT_START else -20.0])
+        event, terminate, early, last = fmu.doStep(t, grid - t)
+        assert not terminate
+        t = last if early else grid
+        if not early:
+            k += 1
+        if event:
+            fmu.enterEventMode()
+            fmu.setFloat64([demand], [80.0 if t >= EVENT_START else -20.0])
+            fmu.setClock([vrs["ecu.task"]], [True])
+            fmu.updateDiscreteStates()
+            ticks.append((t, fmu.getFloat64([vrs["ecu.torqueRequest"]])[0], fmu.getInt32([vrs["ecu.tasks"]])[0]))
+            fmu.enterStepMode()
+    fmu.terminate()
+    fmu.freeInstance()
+    assert len(ticks) == 60
+    for n, (time, _, tasks) in enumerate(ticks, start=1):
+        # Early returns come back at n·10 ms exactly; a tick at a step's end at
+        # the master's own time, n·3 ms as computed here (exact to 1e-15 s).
+        assert abs(time - n * 0.01) <= 1e-15, (n, time)
+        assert tasks == n + 1, "task 0 ran at initialisation"
+    # The task at 0.1 s takes the demand of that instant: the tip-in starts there.
+    at_event = {round(time, 9): request for time, request, _ in ticks}
+    assert at_event[0.09] == -20.0
+    assert at_event[0.1] == 80.0
