@@ -1,5 +1,6 @@
 //! EngineEcu as an FMU: the engine and its control unit served through the
-//! shared FMI 2.0 layer (`clunk_fmi2`), Co-Simulation only. This module holds
+//! shared FMI 2.0 layer (`clunk_fmi2`) and the FMI 3.0 layer over it
+//! (`clunk_fmi3`), Co-Simulation only. This module holds
 //! only what is the model's own: its description, its variable table, how the
 //! inputs reach it, and how it is written into an FMU state.
 
@@ -125,6 +126,34 @@ impl Model for EngineEcuFmu {
         ecu.retune(p)
     }
 
+    fn clock() -> Option<&'static clunk_fmi2::Clock> {
+        Some(&variables::TASK_CLOCK)
+    }
+
+    fn clock_interval(p: &Params) -> f64 {
+        p.ecu_period
+    }
+
+    fn advance_to_tick(ecu: &mut EngineEcu, t_end: f64) -> Result<(), String> {
+        ecu.advance_to_task(t_end)
+    }
+
+    fn next_tick(ecu: &EngineEcu) -> f64 {
+        ecu.next_task_instant()
+    }
+
+    fn ticks_at(ecu: &EngineEcu, t: f64) -> bool {
+        ecu.task_at(t)
+    }
+
+    fn tick_due(ecu: &EngineEcu) -> bool {
+        ecu.task_due()
+    }
+
+    fn tick(ecu: &mut EngineEcu) -> Result<(), String> {
+        ecu.run_due_task()
+    }
+
     fn snapshot(ecu: &EngineEcu) -> EngineEcu {
         ecu.clone()
     }
@@ -153,6 +182,18 @@ impl Model for EngineEcuFmu {
 pub mod exports {
     #![allow(non_snake_case, clippy::missing_safety_doc)]
     clunk_fmi2::export_fmi2!(super::EngineEcuFmu);
+}
+
+/// The FMI 3.0 functions of EngineEcu, under their standard names (the
+/// `fmi3` prefix keeps them apart from the FMI 2.0 ones in the same library).
+pub mod exports_fmi3 {
+    #![allow(non_snake_case, clippy::missing_safety_doc)]
+    clunk_fmi3::export_fmi3!(super::EngineEcuFmu);
+}
+
+/// `modelDescription.xml` of EngineEcu's FMI 3.0 edition.
+pub fn model_description_fmi3_xml() -> String {
+    clunk_fmi3::model_description::xml::<EngineEcuFmu>()
 }
 
 /// `modelDescription.xml` of EngineEcu.
