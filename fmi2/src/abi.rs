@@ -16,41 +16,28 @@
 
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use std::collections::BTreeMap;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::Mutex;
 
+use crate::ffi::{Handle, LiveHandles, c_string, panic_message, slice, slice_mut};
 use crate::instance::{CallResult, INSTANCE_MAGIC, Instance, Interface, State, allowed, fmi2_bool};
 use crate::logging::Logger;
 use crate::model::Model;
 use crate::snapshot::{SNAPSHOT_MAGIC, Snapshot};
 use crate::types::*;
 
-/// What a live address is: an instance, or an FMU state of the instance that
-/// created it (by fmi2GetFMUstate or fmi2DeSerializeFMUstate).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Handle {
-    Instance,
-    State { owner: usize },
-}
+static LIVE_HANDLES: LiveHandles = LiveHandles::new();
 
-/// Addresses of live instances and FMU states and what each one is. Lets every
-/// call reject a dangling, foreign or already-freed handle, or a handle of the
-/// wrong kind, instead of dereferencing it. It holds only addresses. One
-/// shared library exports one model, so every live instance is of that model.
-static LIVE_HANDLES: Mutex<BTreeMap<usize, Handle>> = Mutex::new(BTreeMap::new());
-
-fn handles() -> std::sync::MutexGuard<'static, BTreeMap<usize, Handle>> {
-    LIVE_HANDLES.lock().unwrap_or_else(|e| e.into_inner())
+fn handles() -> std::sync::MutexGuard<'static, std::collections::BTreeMap<usize, Handle>> {
+    LIVE_HANDLES.lock()
 }
 
 fn is_live_instance(c: fmi2Component) -> bool {
-    !c.is_null() && handles().get(&(c as usize)) == Some(&Handle::Instance)
+    LIVE_HANDLES.is_instance(c)
 }
 
 fn is_state_of(s: fmi2FMUstate, c: fmi2Component) -> bool {
-    !s.is_null() && handles().get(&(s as usize)) == Some(&Handle::State { owner: c as usize })
+    LIVE_HANDLES.is_state_of(s, c)
 }
 
 /// Runs `f` on a live instance in an allowed state; logs and maps errors and panics.
@@ -84,11 +71,7 @@ fn call<M: Model>(
             fmi2Error
         }
         Err(panic) => {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_default();
+            let what = panic_message(&*panic);
             inst.core.state = State::Error;
             inst.log(
                 fmi2Error,
@@ -112,34 +95,6 @@ fn call_for<M: Model>(
         inst.check_state(function, mask)?;
         f(inst)
     })
-}
-
-/// A slice from an importer's pointer and length; null is fine only for length 0.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        return Err(format!("{what} is a null pointer with length {n}"));
-    }
-    // SAFETY: the importer promises `n` valid elements behind a non-null `p`.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        return Err(format!("{what} is a null pointer with length {n}"));
-    }
-    // SAFETY: as in `slice`.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-unsafe fn c_string(p: fmi2String) -> Option<String> {
-    // SAFETY: a non-null fmi2String is a NUL-terminated C string.
-    (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
 }
 
 fn out_pointer<T>(p: *mut T, function: &str, what: &str) -> Result<(), String> {

@@ -78,7 +78,7 @@ impl State {
 /// Masks of the states in which each function may be called (FMI 2.0 §3.2.3 and §4.2.4).
 pub mod allowed {
     use super::State::*;
-    const fn mask(states: &[super::State]) -> u16 {
+    pub const fn mask(states: &[super::State]) -> u16 {
         let mut m = 0;
         let mut i = 0;
         while i < states.len() {

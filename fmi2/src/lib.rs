@@ -14,6 +14,7 @@ pub mod abi;
 #[cfg(feature = "conformance")]
 pub mod conformance;
 pub mod counting_allocator;
+pub mod ffi;
 pub mod fnv;
 pub mod guid;
 pub mod instance;

@@ -24,11 +24,10 @@
 
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-use std::collections::BTreeMap;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::Mutex;
 
+use clunk_fmi2::ffi::{Handle, LiveHandles, c_string, panic_message, slice, slice_mut};
 use clunk_fmi2::instance::{CallResult, INSTANCE_MAGIC, Instance, Interface, State, StepEnd};
 use clunk_fmi2::logging::Logger;
 use clunk_fmi2::model::Model;
@@ -40,36 +39,12 @@ use crate::types::*;
 
 /// The states in which each function may be called (FMI 3.0 §4.2, §3.2).
 pub mod allowed {
-    use clunk_fmi2::instance::State::{self, *};
+    use clunk_fmi2::instance::State::*;
+    /// The sets FMI 3.0 shares with FMI 2.0.
+    pub use clunk_fmi2::instance::allowed::{
+        ANY, GET, INIT, INSTANTIATED, SET_DISCRETE, SET_REAL as SET_FLOAT, STEP, mask,
+    };
 
-    const fn mask(states: &[State]) -> u16 {
-        let mut m = 0;
-        let mut i = 0;
-        while i < states.len() {
-            m |= states[i] as u16;
-            i += 1;
-        }
-        m
-    }
-    /// Every state but fatal.
-    pub const ANY: u16 = mask(&[
-        Instantiated,
-        InitializationMode,
-        StepComplete,
-        StepFailed,
-        Terminated,
-        Error,
-        EventMode,
-        ContinuousTimeMode,
-    ]);
-    pub const INSTANTIATED: u16 = Instantiated as u16;
-    pub const INIT: u16 = InitializationMode as u16;
-    /// Step mode; after a discarded step the instance is restored or terminated.
-    pub const STEP: u16 = StepComplete as u16;
-    pub const SET_FLOAT: u16 = mask(&[Instantiated, InitializationMode, StepComplete, EventMode, ContinuousTimeMode]);
-    pub const SET_DISCRETE: u16 = mask(&[Instantiated, InitializationMode, StepComplete, EventMode]);
-    pub const GET: u16 =
-        mask(&[InitializationMode, StepComplete, StepFailed, Terminated, Error, EventMode, ContinuousTimeMode]);
     pub const TERMINATE: u16 = mask(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]);
     pub const ENTER_EVENT_MODE: u16 = mask(&[EventMode, ContinuousTimeMode]);
     pub const EVENT: u16 = EventMode as u16;
@@ -79,26 +54,18 @@ pub mod allowed {
     pub const GET_NOMINALS: u16 = mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated]);
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Handle {
-    Instance,
-    State { owner: usize },
-}
+static LIVE_HANDLES: LiveHandles = LiveHandles::new();
 
-/// Addresses of this layer's live instances and FMU states (see the FMI 2.0
-/// layer's set: the same rules, a separate set).
-static LIVE_HANDLES: Mutex<BTreeMap<usize, Handle>> = Mutex::new(BTreeMap::new());
-
-fn handles() -> std::sync::MutexGuard<'static, BTreeMap<usize, Handle>> {
-    LIVE_HANDLES.lock().unwrap_or_else(|e| e.into_inner())
+fn handles() -> std::sync::MutexGuard<'static, std::collections::BTreeMap<usize, Handle>> {
+    LIVE_HANDLES.lock()
 }
 
 fn is_live_instance(c: fmi3Instance) -> bool {
-    !c.is_null() && handles().get(&(c as usize)) == Some(&Handle::Instance)
+    LIVE_HANDLES.is_instance(c)
 }
 
 fn is_state_of(s: fmi3FMUState, c: fmi3Instance) -> bool {
-    !s.is_null() && handles().get(&(s as usize)) == Some(&Handle::State { owner: c as usize })
+    LIVE_HANDLES.is_state_of(s, c)
 }
 
 /// The message of an error for `function`: the instance's own messages name
@@ -146,11 +113,7 @@ fn call<M: Model>(
             fmi3Error
         }
         Err(panic) => {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_default();
+            let what = panic_message(&*panic);
             inst.core.state = State::Error;
             inst.log(
                 fmi2Error,
@@ -174,34 +137,6 @@ fn call_for<M: Model>(
         inst.check_state(function, mask)?;
         f(inst)
     })
-}
-
-/// A slice from an importer's pointer and length; null is fine only for length 0.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        return Err(format!("{what} is a null pointer with length {n}"));
-    }
-    // SAFETY: the importer promises `n` valid elements behind a non-null `p`.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        return Err(format!("{what} is a null pointer with length {n}"));
-    }
-    // SAFETY: as in `slice`.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-unsafe fn c_string(p: fmi3String) -> Option<String> {
-    // SAFETY: a non-null fmi3String is a NUL-terminated C string.
-    (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
 }
 
 fn out_pointer<T>(p: *mut T, what: &str) -> Result<(), String> {
