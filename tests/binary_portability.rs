@@ -5,6 +5,8 @@
 
 #[path = "common/fmi2_functions.rs"]
 mod fmi2_functions;
+#[path = "common/fmi3_functions.rs"]
+mod fmi3_functions;
 
 use std::collections::BTreeSet;
 use std::io::Read;
@@ -88,7 +90,7 @@ fn no_symbol_needs_a_glibc_newer_than_2_17() {
 }
 
 #[test]
-fn the_fmi2_functions_are_the_only_exports() {
+fn the_fmi_functions_are_the_only_exports() {
     let Some(binary) = Unpacked::from_fmu("exports") else { return };
     // Lines like `0000000000055450 T fmi2CancelStep`.
     let exported: BTreeSet<String> = binary
@@ -96,11 +98,13 @@ fn the_fmi2_functions_are_the_only_exports() {
         .lines()
         .filter_map(|l| l.split_whitespace().last().map(str::to_string))
         .collect();
-    let standard: BTreeSet<String> = fmi2_functions::NAMES.iter().map(|s| s.to_string()).collect();
+    // The FMI 3.0 edition is the same binary: both standards' functions, nothing else.
+    let standard: BTreeSet<String> =
+        fmi2_functions::NAMES.iter().chain(fmi3_functions::NAMES.iter()).map(|s| s.to_string()).collect();
     let extra: Vec<&String> = exported.difference(&standard).collect();
     let missing: Vec<&String> = standard.difference(&exported).collect();
-    assert!(extra.is_empty(), "exported besides the FMI 2.0 functions: {extra:?}");
-    assert!(missing.is_empty(), "FMI 2.0 functions not exported: {missing:?}");
+    assert!(extra.is_empty(), "exported besides the FMI 2.0 and 3.0 functions: {extra:?}");
+    assert!(missing.is_empty(), "FMI functions not exported: {missing:?}");
 }
 
 #[test]
